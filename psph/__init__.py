@@ -1,0 +1,1 @@
+"""psph: parallel meshfree thermal solver for laser drilling."""

@@ -1,0 +1,1 @@
+"""Built-in cases: each turns a validated scene into a run and a result."""

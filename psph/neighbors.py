@@ -1,0 +1,154 @@
+"""Cell-linked neighbour search giving CSR neighbour lists.
+
+Rows are the first ``n_rows`` particles (a rank's owned particles); columns run over
+every local particle, owned and ghost. A pair ``(i, j)``, ``j != i``, is a neighbour
+pair when ``r_ij < radius`` **strictly**, with ``r_ij^2`` computed as
+``dx*dx + dy*dy + dz*dz`` from the coordinate differences. Pairs exactly at the
+support radius are left out: both kernels and their first derivatives vanish there,
+so no scheme loses anything.
+
+Within a row the columns are sorted by global id. Every sum over a row therefore runs
+in the same order on any number of ranks, which makes the assembled weights, and the
+results, bitwise independent of the rank count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@dataclass(frozen=True)
+class NeighborList:
+    """CSR neighbour lists: row ``i``'s neighbours are ``col[ptr[i]:ptr[i+1]]``."""
+
+    ptr: np.ndarray  # int64, n_rows + 1
+    col: np.ndarray  # int32, local particle indices (owned and ghost)
+    radius: float
+
+    @property
+    def n_rows(self) -> int:
+        return self.ptr.shape[0] - 1
+
+    @property
+    def nnz(self) -> int:
+        return int(self.ptr[-1])
+
+    def row(self, i: int) -> np.ndarray:
+        return self.col[self.ptr[i] : self.ptr[i + 1]]
+
+
+def build_neighbor_list(positions, n_rows, radius, gid=None) -> NeighborList:
+    """Neighbour lists of the first ``n_rows`` particles among all ``positions``.
+
+    ``gid`` (defaults to the local index) fixes the order of the columns in a row.
+    """
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    if gid is None:
+        gid = np.arange(positions.shape[0], dtype=np.int64)
+    if positions.shape[0] == 0:
+        return NeighborList(np.zeros(n_rows + 1, np.int64), np.zeros(0, np.int32), radius)
+    lo = positions.min(axis=0)
+    hi = positions.max(axis=0)
+    ncell = np.maximum(1, np.floor((hi - lo) / radius).astype(np.int64) + 1)
+    cell_start, cell_members = _bin(positions, lo, radius, ncell)
+    counts = np.empty(n_rows, dtype=np.int64)
+    _count(positions, n_rows, lo, radius, ncell, cell_start, cell_members, counts)
+    ptr = np.zeros(n_rows + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    col = np.empty(ptr[-1], dtype=np.int32)
+    _fill(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col,
+          np.ascontiguousarray(gid, dtype=np.int64))
+    return NeighborList(ptr, col, float(radius))
+
+
+@njit(cache=True, inline="always")
+def _cell_of(p, lo, inv, ncell):
+    cx = min(int((p[0] - lo[0]) * inv), ncell[0] - 1)
+    cy = min(int((p[1] - lo[1]) * inv), ncell[1] - 1)
+    cz = min(int((p[2] - lo[2]) * inv), ncell[2] - 1)
+    return cx, cy, cz
+
+
+@njit(cache=True)
+def _bin(positions, lo, radius, ncell):
+    """Counting sort of the particles into cells (x fastest); members keep index order."""
+    n = positions.shape[0]
+    inv = 1.0 / radius
+    total = ncell[0] * ncell[1] * ncell[2]
+    cell_of = np.empty(n, dtype=np.int64)
+    cell_start = np.zeros(total + 1, dtype=np.int64)
+    for i in range(n):
+        cx, cy, cz = _cell_of(positions[i], lo, inv, ncell)
+        c = cx + ncell[0] * (cy + ncell[1] * cz)
+        cell_of[i] = c
+        cell_start[c + 1] += 1
+    for c in range(total):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = cell_of[i]
+        members[fill[c]] = i
+        fill[c] += 1
+    return cell_start, members
+
+
+@njit(cache=True)
+def _count(positions, n_rows, lo, radius, ncell, cell_start, members, counts):
+    inv = 1.0 / radius
+    r2max = radius * radius
+    for i in range(n_rows):
+        px = positions[i, 0]
+        py = positions[i, 1]
+        pz = positions[i, 2]
+        cx, cy, cz = _cell_of(positions[i], lo, inv, ncell)
+        n = 0
+        for z in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
+            for y in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
+                base = ncell[0] * (y + ncell[1] * z)
+                for c in range(base + max(cx - 1, 0), base + min(cx + 2, ncell[0])):
+                    for m in range(cell_start[c], cell_start[c + 1]):
+                        j = members[m]
+                        dx = positions[j, 0] - px
+                        dy = positions[j, 1] - py
+                        dz = positions[j, 2] - pz
+                        if dx * dx + dy * dy + dz * dz < r2max and j != i:
+                            n += 1
+        counts[i] = n
+
+
+@njit(cache=True)
+def _fill(positions, n_rows, lo, radius, ncell, cell_start, members, ptr, col, gid):
+    inv = 1.0 / radius
+    r2max = radius * radius
+    for i in range(n_rows):
+        px = positions[i, 0]
+        py = positions[i, 1]
+        pz = positions[i, 2]
+        cx, cy, cz = _cell_of(positions[i], lo, inv, ncell)
+        k = ptr[i]
+        for z in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
+            for y in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
+                base = ncell[0] * (y + ncell[1] * z)
+                for c in range(base + max(cx - 1, 0), base + min(cx + 2, ncell[0])):
+                    for m in range(cell_start[c], cell_start[c + 1]):
+                        j = members[m]
+                        dx = positions[j, 0] - px
+                        dy = positions[j, 1] - py
+                        dz = positions[j, 2] - pz
+                        if dx * dx + dy * dy + dz * dz < r2max and j != i:
+                            col[k] = j
+                            k += 1
+        # insertion sort by gid: rows arrive partly sorted (cells and members in lattice order)
+        start = ptr[i]
+        for a in range(start + 1, k):
+            v = col[a]
+            key = gid[v]
+            b = a - 1
+            while b >= start and gid[col[b]] > key:
+                col[b + 1] = col[b]
+                b -= 1
+            col[b + 1] = v

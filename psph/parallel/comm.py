@@ -1,0 +1,96 @@
+"""The one object that owns the MPI communicator.
+
+Everything else in psph talks to MPI through a :class:`Communicator`, so the rest of
+the code never imports mpi4py, and a test can swap in a sub-communicator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from mpi4py import MPI
+
+
+class Communicator:
+    """A thin wrapper of an mpi4py communicator with the collectives psph uses."""
+
+    def __init__(self, comm=None):
+        self.comm = MPI.COMM_WORLD if comm is None else comm
+        self.rank = self.comm.Get_rank()
+        self.size = self.comm.Get_size()
+
+    @property
+    def is_root(self) -> bool:
+        return self.rank == 0
+
+    # --- reductions -----------------------------------------------------------------
+    def sum(self, value):
+        return self.comm.allreduce(value, op=MPI.SUM)
+
+    def max(self, value):
+        return self.comm.allreduce(value, op=MPI.MAX)
+
+    def min(self, value):
+        return self.comm.allreduce(value, op=MPI.MIN)
+
+    def all(self, flag: bool) -> bool:
+        """True on every rank when ``flag`` is true on every rank."""
+        return bool(self.comm.allreduce(bool(flag), op=MPI.LAND))
+
+    def any(self, flag: bool) -> bool:
+        return bool(self.comm.allreduce(bool(flag), op=MPI.LOR))
+
+    def bcast(self, obj, root=0):
+        return self.comm.bcast(obj, root=root)
+
+    def gather(self, obj, root=0):
+        return self.comm.gather(obj, root=root)
+
+    def allgather(self, obj):
+        return self.comm.allgather(obj)
+
+    def barrier(self):
+        self.comm.Barrier()
+
+    def abort(self, code=1):
+        self.comm.Abort(code)
+
+    def wtime(self) -> float:
+        return MPI.Wtime()
+
+    def gather_by_gid(self, gid, values, root=0):
+        """Gather owned ``values`` from every rank to ``root``, sorted by global id.
+
+        Returns ``(gid, values)`` on ``root`` and ``(None, None)`` elsewhere.
+        """
+        parts = self.comm.gather((np.asarray(gid), np.asarray(values)), root=root)
+        if self.rank != root:
+            return None, None
+        all_gid = np.concatenate([p[0] for p in parts])
+        all_values = np.concatenate([p[1] for p in parts])
+        order = np.argsort(all_gid, kind="stable")
+        return all_gid[order], all_values[order]
+
+    # --- point-to-point, for the halo ---------------------------------------------------
+    def exchange(self, sends: dict, recvs: dict, tag=17):
+        """Post receives into ``recvs[peer]`` and sends of ``sends[peer]``; wait for all.
+
+        Buffers are contiguous numpy arrays; messages between two ranks keep their order.
+        """
+        requests = [self.comm.Irecv(buf, source=peer, tag=tag) for peer, buf in recvs.items()]
+        requests += [self.comm.Isend(buf, dest=peer, tag=tag) for peer, buf in sends.items()]
+        MPI.Request.Waitall(requests)
+
+    def split(self, color, key=None):
+        """A sub-communicator (for tests that run on part of the world)."""
+        return Communicator(self.comm.Split(color, self.rank if key is None else key))
+
+
+_WORLD = None
+
+
+def world() -> Communicator:
+    """The communicator of all ranks (created once)."""
+    global _WORLD
+    if _WORLD is None:
+        _WORLD = Communicator()
+    return _WORLD

@@ -1,0 +1,82 @@
+"""The Gaussian-pulse benchmark against its exact solution: the issue's bars.
+
+Wendland kernel, h = 1.5 dx, RK4, chi = 0.25. The observed L2 order between dx = 0.5
+and dx = 0.25 must be >= 1.8 for all six schemes on the regular lattice and for the
+corrected ones on the jittered lattice; at dx = 0.25 jittered FMFS <= 3.5e-4 and
+ICSPM <= 7.5e-4 and <= CSPM.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from psph.cases.gaussian_pulse import GaussianPulse, exact, run
+from psph.schemes import SCHEMES
+
+_results = {}
+
+
+def result(comm, **kw):
+    key = tuple(sorted(kw.items()))
+    if key not in _results:
+        _results[key] = run(GaussianPulse(**kw), comm, keep_field=True)
+    return _results[key]
+
+
+def order(comm, scheme, arrangement):
+    coarse = result(comm, scheme=scheme, arrangement=arrangement, dx=0.5)
+    fine = result(comm, scheme=scheme, arrangement=arrangement, dx=0.25)
+    return math.log2(coarse["L2"] / fine["L2"])
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_second_order_on_the_regular_lattice(comm, scheme):
+    assert order(comm, scheme, "regular") >= 1.8
+
+
+@pytest.mark.parametrize("scheme", ["RKPM", "CSPM", "ICSPM", "FMFS"])
+def test_second_order_on_the_jittered_lattice(comm, scheme):
+    assert order(comm, scheme, "jittered") >= 1.8
+
+
+def test_accuracy_on_the_jittered_lattice(comm):
+    fmfs = result(comm, scheme="FMFS", arrangement="jittered", dx=0.25)["L2"]
+    icspm = result(comm, scheme="ICSPM", arrangement="jittered", dx=0.25)["L2"]
+    cspm = result(comm, scheme="CSPM", arrangement="jittered", dx=0.25)["L2"]
+    assert fmfs <= 3.5e-4
+    assert icspm <= 7.5e-4
+    assert icspm <= cspm
+
+
+def test_icspm_equals_cspm_on_the_regular_lattice(comm):
+    """ICSPM and CSPM differ only where a support is one-sided (G != 0): the rows next
+    to the fixed outer layer, where the field is below 1e-7 of its peak. The benchmark's
+    L2 errors agree to 1e-10 relative at dx = 0.25, and the fields to 1e-7 of the peak.
+    (Row by row, full supports agree to 1e-10: tests/test_schemes.py.)"""
+    a = result(comm, scheme="CSPM", arrangement="regular", dx=0.25)
+    b = result(comm, scheme="ICSPM", arrangement="regular", dx=0.25)
+    assert abs(a["L2"] - b["L2"]) <= 1e-10 * a["L2"]
+    ta, tb = a["temperature"], b["temperature"]
+    assert np.abs(ta - tb).max() <= 1e-7 * np.abs(ta).max()
+
+
+def test_run_lands_on_tf_and_keeps_the_outer_layer(comm):
+    r = result(comm, scheme="BSH", arrangement="regular", dx=0.5)
+    assert r["t_end"] == pytest.approx(0.3, abs=1e-14)
+    assert r["steps"] == 4  # 0.2 / (0.25 * 0.25) = 3.2 -> 4
+    assert r["particles"] == 21**3 and r["updated"] == 19**3
+    assert r["fallback"] == 0
+
+
+def test_euler_converges_too(comm):
+    errors = [result(comm, scheme="FMFS", arrangement="regular", dx=dx, integrator="euler",
+                     chi=0.1)["L2"] for dx in (0.5, 0.25)]
+    assert math.log2(errors[0] / errors[1]) >= 1.8
+
+
+def test_exact_solution_is_normalised():
+    """The exact pulse integrates to 1 (it is the heat kernel)."""
+    g = np.linspace(-5, 5, 101)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    assert np.sum(exact(x, 0.3)) * 0.1**3 == pytest.approx(1.0, rel=1e-9)

@@ -1,0 +1,68 @@
+"""Runs under ``mpirun -n 2`` (marked ``mpi``): rank-count invariance and the halo."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from psph.cases.gaussian_pulse import GaussianPulse, run
+from psph.lattice import Lattice
+from psph.neighbors import build_neighbor_list
+from psph.parallel import distribute_lattice
+from psph.schemes import SCHEMES
+
+pytestmark = pytest.mark.mpi
+
+
+def compare_with_one_rank(comm, config):
+    """Run on all ranks and on each rank alone; compare by global id on rank 0."""
+    many = run(config, comm, keep_field=True)
+    gid, temp = comm.gather_by_gid(many["gid"], many["temperature"])
+    solo = run(config, comm.split(comm.rank), keep_field=True)
+    ok = True
+    if comm.is_root:
+        ok = np.array_equal(gid, solo["gid"]) and (
+            np.abs(temp - solo["temperature"]).max() <= 1e-12 * np.abs(solo["temperature"]).max()
+        )
+        ok = ok and abs(many["L2"] - solo["L2"]) <= 1e-12 * solo["L2"]
+    return comm.all(ok)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_every_scheme_matches_one_rank(comm, scheme):
+    assert compare_with_one_rank(comm, GaussianPulse(scheme=scheme, dx=0.5, arrangement="jittered"))
+
+
+@pytest.mark.parametrize("axis", [0, 2])
+def test_benchmark_matches_one_rank_at_dx_quarter(comm, axis):
+    assert compare_with_one_rank(comm, GaussianPulse(scheme="FMFS", dx=0.25, slab_axis=axis))
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_every_neighbour_across_the_cut_is_found(comm, axis):
+    lat = Lattice((0, 0, 0), (1.0, 0.9, 0.8), 0.1, jitter=0.25, seed=3)
+    radius = 0.3
+    particles, _, _ = distribute_lattice(lat, comm, axis, radius)
+    nl = build_neighbor_list(particles.positions, particles.n_owned, radius, particles.gid)
+    mine = {int(particles.gid[i]): sorted(particles.gid[nl.row(i)].tolist())
+            for i in range(particles.n_owned)}
+    pos, gid, _ = lat.generate()
+    tree = cKDTree(pos)
+    ok = True
+    for g, row in mine.items():
+        cand = tree.query_ball_point(pos[g], radius * (1 + 1e-9))
+        d = pos[cand] - pos[g]
+        r2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+        ref = sorted(int(gid[j]) for j, s in zip(cand, r2) if s < radius * radius and j != g)
+        ok = ok and ref == row
+    owned = comm.sum(particles.n_owned)
+    assert comm.all(ok) and owned == lat.size
+    assert comm.all(particles.n_ghost > 0)
+
+
+def test_halo_update_copies_the_owners_values(comm):
+    lat = Lattice((0, 0, 0), (1.0, 1.0, 1.0), 0.1, jitter=0.25)
+    particles, halo, _ = distribute_lattice(lat, comm, 0, 0.3)
+    field = np.full(particles.n_local, np.nan)
+    field[: particles.n_owned] = np.sin(particles.gid[: particles.n_owned])
+    halo.update(field)
+    assert comm.all(np.array_equal(field, np.sin(particles.gid)))

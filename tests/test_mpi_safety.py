@@ -1,0 +1,34 @@
+"""The MPI layer's guarantees that are checked from a serial run."""
+
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+MPIRUN = ["mpirun", "-n", "2"]
+ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+       "OMPI_MCA_rmaps_base_oversubscribe": "1", "PY_COLORS": "0"}
+
+
+def test_a_test_failing_on_one_rank_fails_the_run_instead_of_hanging():
+    probe = ROOT / "tests" / "probes" / "probe_fail_on_one_rank.py"
+    proc = subprocess.run(
+        MPIRUN + [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(probe)],
+        cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode != 0
+    assert "deliberate failure on rank 1" in proc.stdout + proc.stderr
+
+
+def test_mpi4py_is_imported_only_behind_the_seam():
+    pattern = re.compile(r"^\s*(from\s+mpi4py|import\s+mpi4py)", re.M)
+    offenders = [
+        str(p.relative_to(ROOT))
+        for p in (ROOT / "psph").rglob("*.py")
+        if pattern.search(p.read_text()) and p.relative_to(ROOT).parts[1] not in ("parallel", "io")
+    ]
+    assert offenders == []

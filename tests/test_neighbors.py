@@ -1,0 +1,61 @@
+"""Cell-linked neighbour lists against a k-d tree, including pairs exactly at the radius."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from psph.lattice import Lattice
+from psph.neighbors import build_neighbor_list
+
+
+def reference_pairs(pos, n_rows, radius):
+    """All pairs (i < n_rows, j != i) with |x_i - x_j|^2 < radius^2, by brute force."""
+    tree = cKDTree(pos)
+    out = []
+    for i in range(n_rows):
+        cand = tree.query_ball_point(pos[i], radius * (1 + 1e-9))
+        d = pos[cand] - pos[i]
+        r2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+        out.append(sorted(j for j, s in zip(cand, r2) if s < radius * radius and j != i))
+    return out
+
+
+def check(pos, n_rows, radius):
+    nl = build_neighbor_list(pos, n_rows, radius)
+    ref = reference_pairs(pos, n_rows, radius)
+    for i in range(n_rows):
+        row = nl.row(i)
+        assert np.all(np.diff(row) > 0), "columns sorted by global id (here the index)"
+        assert list(row) == ref[i]
+    return nl
+
+
+def test_random_cloud():
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(-1, 1, size=(3000, 3))
+    check(pos, 2000, 0.23)  # rows are a prefix; columns run over all particles
+
+
+def test_jittered_lattice():
+    pos, _, _ = Lattice((0, 0, 0), (1.2, 1.0, 0.8), 0.1, jitter=0.25).generate()
+    check(pos, len(pos), 0.3)
+
+
+def test_pairs_exactly_at_the_radius_are_excluded():
+    # dx = 0.25 and radius 0.75 are exact in binary, so lattice pairs at distance
+    # 3 dx = 0.75 (e.g. (3,0,0) and (2,2,1)) sit exactly on the radius.
+    pos, _, _ = Lattice((0, 0, 0), (2, 2, 2), 0.25).generate()
+    nl = check(pos, len(pos), 0.75)
+    centre = int(np.argmin(np.linalg.norm(pos - 1.0, axis=1)))
+    d = np.linalg.norm(pos[nl.row(centre)] - pos[centre], axis=1) / 0.25
+    assert d.max() < 3.0
+    # 122 lattice points have |n| <= 3 besides the centre; 30 of them lie at exactly 3
+    assert len(d) == 122 - 30
+
+
+def test_gid_fixes_the_column_order():
+    pos, gid, _ = Lattice((0, 0, 0), (0.5, 0.5, 0.5), 0.1).generate()
+    perm = np.random.default_rng(0).permutation(len(pos))
+    nl = build_neighbor_list(pos[perm], len(pos), 0.25, gid[perm])
+    for i in range(len(pos)):
+        assert np.all(np.diff(gid[perm][nl.row(i)]) > 0)
