@@ -46,6 +46,19 @@ def timed(comm, f, repeats):
     return float(np.median(times))
 
 
+def setup(lattice, comm, args, h, dx):
+    particles, halo, _ = distribute_lattice(lattice, comm, 1, SUPPORT_FACTOR * h)
+    comm.barrier()
+    t0 = time.perf_counter()
+    neighbors = build_neighbor_list(particles.positions, particles.n_owned, SUPPORT_FACTOR * h,
+                                    particles.gid)
+    t1 = time.perf_counter()
+    op = assemble_operator(particles.positions, particles.volume, neighbors, args.scheme,
+                           args.kernel, h, dx)
+    t2 = time.perf_counter()
+    return particles, halo, neighbors, op, comm.max(t1 - t0), comm.max(t2 - t1)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scheme", default="FMFS")
@@ -58,11 +71,10 @@ def main():
     dx = 2.5e-6
     lattice = Lattice((0, 0, 0), (100e-6, 200e-6, 150e-6), dx)
     h = args.h_over_dx * dx
-    particles, halo, _ = distribute_lattice(lattice, comm, 1, SUPPORT_FACTOR * h)
-    neighbors = build_neighbor_list(particles.positions, particles.n_owned, SUPPORT_FACTOR * h,
-                                    particles.gid)
-    op = assemble_operator(particles.positions, particles.volume, neighbors, args.scheme,
-                           args.kernel, h, dx)
+    # warm the JIT (load from the on-disk cache or compile) on a tiny lattice first
+    tiny = Lattice((0, 0, 0), (5 * dx, 5 * dx, 5 * dx), dx)
+    setup(tiny, comm, args, h, dx)
+    particles, halo, neighbors, op, t_neighbors, t_weights = setup(lattice, comm, args, h, dx)
     field = np.random.default_rng(comm.rank).random(particles.n_local)
     out = np.zeros(particles.n_owned)
     op.apply(field, out)  # warm-up (and JIT load)
@@ -82,6 +94,7 @@ def main():
         print(f"operator: {args.scheme} {args.kernel} h={args.h_over_dx}dx on "
               f"{lattice.size} particles, {comm.size} rank(s), nnz {nnz} "
               f"({nnz / lattice.size:.1f} per row)")
+        print(f"  setup after JIT: neighbour lists {t_neighbors:.2f} s, weights {t_weights:.2f} s")
         print(f"  one application: {t_apply * 1e3:.2f} ms (median of {args.repeats}), "
               f"{nnz / t_apply / 1e9:.3f} G nonzeros/s, effective {spmv_gbs:.2f} GB/s")
         print(f"  halo exchange:   {t_halo * 1e3:.3f} ms")

@@ -1,0 +1,57 @@
+"""Whole-benchmark timing: the Gaussian pulse at dx = 0.25 (68,921 particles), FMFS,
+Wendland, h = 1.5 dx, RK4, jittered, on N ranks with a warm JIT cache.
+
+Times each run two ways: end to end (the ``mpirun`` process, start to exit) and the
+time loop alone (as the run reports it). Prints medians over ``--repeats`` runs.
+
+    source run/env.sh
+    .venv/bin/python run/bench_pulse.py --ranks 2 --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--ranks", type=int, default=2)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("args", nargs="*", help="extra psph arguments, e.g. --scheme PSE")
+    args = p.parse_args()
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
+    walls, loops, setups = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp) / "r.json"
+        cmd = ["mpirun", "-n", str(args.ranks), sys.executable, "-m", "psph",
+               "run/gaussian_pulse.toml", "--json", str(out), *args.args]
+        subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)  # warm the cache
+        for _ in range(args.repeats):
+            t = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
+            walls.append(time.perf_counter() - t)
+            r = json.loads(out.read_text())
+            loops.append(r["time_loop"])
+            setups.append(r["time_setup"])
+    print(f"Gaussian pulse {r['scheme']} {r['kernel']} h={r['h_over_dx']}dx dx={r['dx']} "
+          f"{r['arrangement']} {r['integrator']}, {r['particles']} particles, {args.ranks} rank(s), "
+          f"L2 {r['L2']:.4e}")
+    print(f"  end to end: median {statistics.median(walls):.2f} s (min {min(walls):.2f}, "
+          f"max {max(walls):.2f}) over {args.repeats} runs")
+    print(f"  setup:      median {statistics.median(setups):.3f} s")
+    print(f"  loop:       median {statistics.median(loops):.3f} s")
+
+
+if __name__ == "__main__":
+    main()
