@@ -54,13 +54,13 @@ def build_neighbor_list(positions, n_rows, radius, gid=None) -> NeighborList:
     hi = positions.max(axis=0)
     ncell = np.maximum(1, np.floor((hi - lo) / radius).astype(np.int64) + 1)
     cell_start, cell_members = _bin(positions, lo, radius, ncell)
-    counts = np.empty(n_rows, dtype=np.int64)
-    _count(positions, n_rows, lo, radius, ncell, cell_start, cell_members, counts)
+    gid = np.ascontiguousarray(gid, dtype=np.int64)
     ptr = np.zeros(n_rows + 1, dtype=np.int64)
-    np.cumsum(counts, out=ptr[1:])
+    col = np.empty(0, dtype=np.int32)
+    _scan(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col, gid, False)
+    np.cumsum(ptr, out=ptr)
     col = np.empty(ptr[-1], dtype=np.int32)
-    _fill(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col,
-          np.ascontiguousarray(gid, dtype=np.int64))
+    _scan(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col, gid, True)
     return NeighborList(ptr, col, float(radius))
 
 
@@ -97,7 +97,9 @@ def _bin(positions, lo, radius, ncell):
 
 
 @njit(cache=True)
-def _count(positions, n_rows, lo, radius, ncell, cell_start, members, counts):
+def _scan(positions, n_rows, lo, radius, ncell, cell_start, members, ptr, col, gid, fill):
+    """Visit every pair within ``radius``: count them into ``ptr[i + 1]`` (``fill`` false),
+    or write them into ``col`` from ``ptr[i]`` on and sort each row by gid (``fill`` true)."""
     inv = 1.0 / radius
     r2max = radius * radius
     for i in range(n_rows):
@@ -105,7 +107,7 @@ def _count(positions, n_rows, lo, radius, ncell, cell_start, members, counts):
         py = positions[i, 1]
         pz = positions[i, 2]
         cx, cy, cz = _cell_of(positions[i], lo, inv, ncell)
-        n = 0
+        k = ptr[i] if fill else 0
         for z in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
             for y in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
                 base = ncell[0] * (y + ncell[1] * z)
@@ -116,32 +118,12 @@ def _count(positions, n_rows, lo, radius, ncell, cell_start, members, counts):
                         dy = positions[j, 1] - py
                         dz = positions[j, 2] - pz
                         if dx * dx + dy * dy + dz * dz < r2max and j != i:
-                            n += 1
-        counts[i] = n
-
-
-@njit(cache=True)
-def _fill(positions, n_rows, lo, radius, ncell, cell_start, members, ptr, col, gid):
-    inv = 1.0 / radius
-    r2max = radius * radius
-    for i in range(n_rows):
-        px = positions[i, 0]
-        py = positions[i, 1]
-        pz = positions[i, 2]
-        cx, cy, cz = _cell_of(positions[i], lo, inv, ncell)
-        k = ptr[i]
-        for z in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
-            for y in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
-                base = ncell[0] * (y + ncell[1] * z)
-                for c in range(base + max(cx - 1, 0), base + min(cx + 2, ncell[0])):
-                    for m in range(cell_start[c], cell_start[c + 1]):
-                        j = members[m]
-                        dx = positions[j, 0] - px
-                        dy = positions[j, 1] - py
-                        dz = positions[j, 2] - pz
-                        if dx * dx + dy * dy + dz * dz < r2max and j != i:
-                            col[k] = j
+                            if fill:
+                                col[k] = j
                             k += 1
+        if not fill:
+            ptr[i + 1] = k
+            continue
         # insertion sort by gid: rows arrive partly sorted (cells and members in lattice order)
         start = ptr[i]
         for a in range(start + 1, k):

@@ -59,7 +59,7 @@ def sweep(comm, schemes, progress):
     return rows
 
 
-def order(rows, coarse, fine):
+def order(coarse, fine):
     return math.log2(coarse["L2"] / fine["L2"])
 
 
@@ -99,6 +99,15 @@ def plot(rows, arrangement, path):
     plt.close(fig)
 
 
+def table_order():
+    """(arrangement, kernel, h/dx, scheme) in the order the tables list them."""
+    for arrangement in ARRANGEMENTS:
+        for kernel in KERNELS:
+            for h in H_OVER_DX:
+                for scheme in SCHEMES:
+                    yield arrangement, kernel, h, scheme
+
+
 def markdown(rows, ranks, command):
     table = index(rows)
     out = [
@@ -127,18 +136,14 @@ def markdown(rows, ranks, command):
         "| scheme | kernel | h/dx | arrangement | L2 dx=1 | L2 dx=0.5 | L2 dx=0.25 | p(1->0.5) | p(0.5->0.25) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for arrangement in ARRANGEMENTS:
-        for kernel in KERNELS:
-            for h in H_OVER_DX:
-                for scheme in SCHEMES:
-                    pts = [table.get((scheme, kernel, h, arrangement, dx)) for dx in DXS]
-                    if None in pts:
-                        continue
-                    out.append(
-                        f"| {scheme} | {kernel} | {h} | {arrangement} | "
-                        + " | ".join(f"{p['L2']:.3e}" for p in pts)
-                        + f" | {order(rows, pts[0], pts[1]):.2f} | {order(rows, pts[1], pts[2]):.2f} |"
-                    )
+    for arrangement, kernel, h, scheme in table_order():
+        pts = [table.get((scheme, kernel, h, arrangement, dx)) for dx in DXS]
+        if None not in pts:
+            out.append(
+                f"| {scheme} | {kernel} | {h} | {arrangement} | "
+                + " | ".join(f"{p['L2']:.3e}" for p in pts)
+                + f" | {order(pts[0], pts[1]):.2f} | {order(pts[1], pts[2]):.2f} |"
+            )
     out += [
         "",
         "## Wall time at dx = 0.25 (68,921 particles)",
@@ -149,18 +154,14 @@ def markdown(rows, ranks, command):
         "| scheme | kernel | h/dx | arrangement | neighbours | weights | setup | loop | fallback |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for arrangement in ARRANGEMENTS:
-        for kernel in KERNELS:
-            for h in H_OVER_DX:
-                for scheme in SCHEMES:
-                    p = table.get((scheme, kernel, h, arrangement, 0.25))
-                    if p is None:
-                        continue
-                    out.append(
-                        f"| {scheme} | {kernel} | {h} | {arrangement} | {p['time_neighbors']:.3f} "
-                        f"| {p['time_weights']:.3f} | {p['time_setup']:.3f} | {p['time_loop']:.3f} "
-                        f"| {p['fallback']} |"
-                    )
+    for arrangement, kernel, h, scheme in table_order():
+        p = table.get((scheme, kernel, h, arrangement, 0.25))
+        if p is not None:
+            out.append(
+                f"| {scheme} | {kernel} | {h} | {arrangement} | {p['time_neighbors']:.3f} "
+                f"| {p['time_weights']:.3f} | {p['time_setup']:.3f} | {p['time_loop']:.3f} "
+                f"| {p['fallback']} |"
+            )
     return "\n".join(out) + "\n"
 
 
