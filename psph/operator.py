@@ -54,16 +54,6 @@ class LaplacianOperator:
         _apply(self.ptr, self.col.view(np.uint32), self.val, field, out, scale)
         return out
 
-    def to_scipy(self, n_columns=None):
-        """The operator as a ``scipy.sparse.csr_matrix`` (diagonal included)."""
-        import scipy.sparse as sp
-
-        n = self.n_rows
-        n_columns = n_columns or max(n, int(self.col.max()) + 1 if self.nnz else n)
-        off = sp.csr_matrix((self.val, self.col, self.ptr), shape=(n, n_columns))
-        diag = np.asarray(off.sum(axis=1)).ravel()
-        return (off - sp.diags(diag, shape=(n, n_columns))).tocsr()
-
     def summary(self) -> dict:
         """Local counts and conditioning (reduce across ranks for global figures)."""
         c = self.cond[~np.isnan(self.cond)]
@@ -87,7 +77,6 @@ def assemble_operator(
     kernel,
     h,
     dx,
-    gid=None,
     active_rows=None,
     cond_limit=DEFAULT_COND_LIMIT,
 ) -> LaplacianOperator:

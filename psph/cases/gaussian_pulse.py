@@ -93,7 +93,7 @@ def run(config: GaussianPulse, comm, keep_field: bool = False) -> dict:
     updated = ~particles.on_face[: particles.n_owned]
     operator = assemble_operator(
         particles.positions, particles.volume, neighbors, config.scheme, config.kernel, h,
-        config.dx, gid=particles.gid, active_rows=updated, cond_limit=config.cond_limit,
+        config.dx, active_rows=updated, cond_limit=config.cond_limit,
     )
     t_weights = clock()
 
