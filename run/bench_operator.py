@@ -56,7 +56,7 @@ def setup(lattice, comm, args, h, dx):
     op = assemble_operator(particles.positions, particles.volume, neighbors, args.scheme,
                            args.kernel, h, dx)
     t2 = time.perf_counter()
-    return particles, halo, neighbors, op, comm.max(t1 - t0), comm.max(t2 - t1)
+    return particles, halo, op, comm.max(t1 - t0), comm.max(t2 - t1)
 
 
 def main():
@@ -74,7 +74,7 @@ def main():
     # warm the JIT (load from the on-disk cache or compile) on a tiny lattice first
     tiny = Lattice((0, 0, 0), (5 * dx, 5 * dx, 5 * dx), dx)
     setup(tiny, comm, args, h, dx)
-    particles, halo, neighbors, op, t_neighbors, t_weights = setup(lattice, comm, args, h, dx)
+    particles, halo, op, t_neighbors, t_weights = setup(lattice, comm, args, h, dx)
     field = np.random.default_rng(comm.rank).random(particles.n_local)
     out = np.zeros(particles.n_owned)
     op.apply(field, out)  # warm-up (and JIT load)
