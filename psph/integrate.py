@@ -38,6 +38,8 @@ class ForwardEuler:
 
     name = "euler"
     stages = 1
+    # Weights of the rate evaluations in the update (for integrating source powers).
+    weights = (1.0,)
     # Stability interval on the negative real axis: dt |lambda| <= 2.
     real_stability_limit = 2.0
 
@@ -55,6 +57,7 @@ class RK4:
 
     name = "rk4"
     stages = 4
+    weights = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
     # Stability interval on the negative real axis: dt |lambda| <= 2.785.
     real_stability_limit = 2.785
 

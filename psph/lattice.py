@@ -79,6 +79,46 @@ class Lattice:
     def particle_volume(self) -> float:
         return self.dx**3
 
+    def indices(self, gid) -> np.ndarray:
+        """Lattice indices ``(ix, iy, iz)`` of each global id, shape ``(n, 3)``."""
+        gid = np.asarray(gid, dtype=np.int64)
+        nx, ny, _ = self.counts
+        return np.stack([gid % nx, (gid // nx) % ny, gid // (nx * ny)], axis=1)
+
+    def boundary_fractions(self, gid) -> np.ndarray:
+        """Per axis, the part of a particle's cell that lies inside the box, ``(n, 3)``.
+
+        1 inside, 1/2 on a face along that axis. A node-centred lattice puts its outer
+        particles on the faces, so their cells (``dx`` wide, centred on the node) stick
+        out of the box by half.
+        """
+        index = self.indices(gid)
+        counts = np.array(self.counts)
+        on = (index == 0) | (index == counts - 1)
+        return np.where(on, 0.5, 1.0)
+
+    def cell_volumes(self, gid) -> np.ndarray:
+        """The volume of each particle's cell inside the box: ``dx^3`` in the interior,
+        ``dx^3/2`` on a face, ``/4`` on an edge, ``/8`` at a corner. They add up to the
+        box volume exactly."""
+        return self.dx**3 * np.prod(self.boundary_fractions(gid), axis=1)
+
+    def face_areas(self, gid) -> np.ndarray:
+        """The area of the box's surface each particle represents (0 inside).
+
+        A face particle stands for ``dx^2`` of its face, reduced by half along each
+        other axis on which it also sits on a face, so an edge particle gets
+        ``dx^2/2`` on each of its two faces and a corner ``dx^2/4`` on each of three.
+        They add up to the box's surface area exactly.
+        """
+        fractions = self.boundary_fractions(gid)
+        on = fractions < 1.0
+        area = np.zeros(fractions.shape[0])
+        for a in range(3):
+            others = np.prod(np.delete(fractions, a, axis=1), axis=1)
+            area += np.where(on[:, a], self.dx**2 * others, 0.0)
+        return area
+
     def node(self, axis: int, k):
         """Coordinate of lattice plane ``k`` along ``axis`` (unjittered)."""
         return self.lo[axis] + np.asarray(k) * self.dx

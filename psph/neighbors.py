@@ -20,6 +20,10 @@ import numpy as np
 from numba import njit
 
 
+CELL_MARGIN = 1e-6
+"""Relative margin by which a search cell is wider than the radius."""
+
+
 @dataclass(frozen=True)
 class NeighborList:
     """CSR neighbour lists: row ``i``'s neighbours are ``col[ptr[i]:ptr[i+1]]``."""
@@ -52,15 +56,20 @@ def build_neighbor_list(positions, n_rows, radius, gid=None) -> NeighborList:
         return NeighborList(np.zeros(n_rows + 1, np.int64), np.zeros(0, np.int32), radius)
     lo = positions.min(axis=0)
     hi = positions.max(axis=0)
-    ncell = np.maximum(1, np.floor((hi - lo) / radius).astype(np.int64) + 1)
-    cell_start, cell_members = _bin(positions, lo, radius, ncell)
+    # Cells a little wider than the radius: a pair just inside the radius must never land
+    # two cells apart through the rounding of (p - lo) / cell, or the pair would be
+    # found or missed depending on lo, i.e. on the rank layout.
+    cell = radius * (1.0 + CELL_MARGIN)
+    ncell = np.maximum(1, np.floor((hi - lo) / cell).astype(np.int64) + 1)
+    cell_start, cell_members = _bin(positions, lo, cell, ncell)
     gid = np.ascontiguousarray(gid, dtype=np.int64)
     ptr = np.zeros(n_rows + 1, dtype=np.int64)
     col = np.empty(0, dtype=np.int32)
-    _scan(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col, gid, False)
+    args = (positions, n_rows, lo, cell, radius, ncell, cell_start, cell_members, ptr)
+    _scan(*args, col, gid, False)
     np.cumsum(ptr, out=ptr)
     col = np.empty(ptr[-1], dtype=np.int32)
-    _scan(positions, n_rows, lo, radius, ncell, cell_start, cell_members, ptr, col, gid, True)
+    _scan(*args, col, gid, True)
     return NeighborList(ptr, col, float(radius))
 
 
@@ -73,10 +82,10 @@ def _cell_of(p, lo, inv, ncell):
 
 
 @njit(cache=True)
-def _bin(positions, lo, radius, ncell):
+def _bin(positions, lo, cell, ncell):
     """Counting sort of the particles into cells (x fastest); members keep index order."""
     n = positions.shape[0]
-    inv = 1.0 / radius
+    inv = 1.0 / cell
     total = ncell[0] * ncell[1] * ncell[2]
     cell_of = np.empty(n, dtype=np.int64)
     cell_start = np.zeros(total + 1, dtype=np.int64)
@@ -97,10 +106,10 @@ def _bin(positions, lo, radius, ncell):
 
 
 @njit(cache=True)
-def _scan(positions, n_rows, lo, radius, ncell, cell_start, members, ptr, col, gid, fill):
+def _scan(positions, n_rows, lo, cell, radius, ncell, cell_start, members, ptr, col, gid, fill):
     """Visit every pair within ``radius``: count them into ``ptr[i + 1]`` (``fill`` false),
     or write them into ``col`` from ``ptr[i]`` on and sort each row by gid (``fill`` true)."""
-    inv = 1.0 / radius
+    inv = 1.0 / cell
     r2max = radius * radius
     for i in range(n_rows):
         px = positions[i, 0]

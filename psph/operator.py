@@ -4,6 +4,12 @@
 (owned and ghost particles). Rows that are not updated (for example the fixed outer
 layer of the Gaussian-pulse benchmark) are stored empty and give 0.
 
+Each row has its own scheme: the operator's ``scheme`` on interior rows, and
+``surface_scheme`` (PSE by default, the seed's choice) on the rows flagged as surface.
+Row ``i`` occupies ``col[ptr[i]:end[i]]``: a row can shrink in place when material is
+removed (:meth:`LaplacianOperator.rebuild_rows`), so that no weight ever reads a
+removed particle, without re-packing the whole matrix.
+
 Correction matrices whose 1-norm condition number exceeds ``cond_limit``, or that are
 singular, are never used: that particle's row falls back to the (fixed, conservative)
 PSE weights, and the count is reported in :meth:`LaplacianOperator.summary`.
@@ -27,16 +33,21 @@ FALLBACK_SCHEME = "PSE"
 
 @dataclass
 class LaplacianOperator:
-    """Assembled weights of one scheme over the owned rows of a rank."""
+    """Assembled weights over the owned rows of a rank (one scheme per row)."""
 
-    ptr: np.ndarray
+    ptr: np.ndarray  # int64, n_rows + 1: first slot of each row
+    end: np.ndarray  # int64, n_rows: one past the last used slot of each row
     col: np.ndarray
     val: np.ndarray
     scheme: str
     kernel: str
     h: float
+    dx: float
     cond: np.ndarray  # per owned row; nan for rows not assembled
-    fallback_rows: np.ndarray  # local row indices that fell back to PSE
+    fallback: np.ndarray  # bool per owned row: fell back to PSE
+    surface: np.ndarray  # bool per owned row: assembled with surface_scheme
+    surface_scheme: str = FALLBACK_SCHEME
+    cond_limit: float = DEFAULT_COND_LIMIT
 
     @property
     def n_rows(self) -> int:
@@ -44,28 +55,88 @@ class LaplacianOperator:
 
     @property
     def nnz(self) -> int:
-        return int(self.ptr[-1])
+        return int(np.sum(self.end - self.ptr[:-1]))
+
+    @property
+    def fallback_rows(self) -> np.ndarray:
+        return np.flatnonzero(self.fallback)
+
+    def row(self, i: int):
+        """``(columns, weights)`` of row ``i``."""
+        return self.col[self.ptr[i] : self.end[i]], self.val[self.ptr[i] : self.end[i]]
 
     def apply(self, field, out, scale=1.0):
         """``out[i] = scale * sum_j w_ij (field_j - field_i)`` for every owned row ``i``.
 
         ``field`` holds owned then ghost values (the ghosts must be current).
         """
-        _apply(self.ptr, self.col.view(np.uint32), self.val, field, out, scale)
+        _apply(self.ptr, self.end, self.col.view(np.uint32), self.val, field, out, scale)
         return out
+
+    def stability_bound(self) -> float:
+        """Gershgorin bound on the spectral radius of the local rows (``>= |lambda|``).
+
+        Row ``i`` of ``lap`` has diagonal ``-sum_j w_ij`` and off-diagonals ``w_ij``, so
+        every eigenvalue satisfies ``|lambda| <= max_i (|sum_j w_ij| + sum_j |w_ij|)``.
+        Take the maximum over ranks for the global bound.
+        """
+        return float(_gershgorin(self.ptr, self.end, self.val))
+
+    def rebuild_rows(self, rows, positions, volume, alive, surface):
+        """Drop dead columns from ``rows`` and re-assemble them over the live ones.
+
+        ``alive`` is a bool mask over local particles (owned and ghost); ``surface``
+        the new bool mask over owned rows. Dead rows among ``rows`` become empty.
+        Interior rows are re-assembled with the operator's scheme (with the PSE
+        fallback), surface rows with ``surface_scheme``.
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        if rows.size == 0:
+            return
+        self.surface[rows] = surface[rows]
+        live_rows = rows[alive[rows]]
+        self.end[rows[~alive[rows]]] = self.ptr[rows[~alive[rows]]]
+        self.cond[rows[~alive[rows]]] = np.nan
+        self.fallback[rows] = False
+        _compact_rows(self.ptr, self.end, self.col, live_rows, alive)
+        sub_ptr, sub_col = _gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
+        w = np.zeros(sub_col.shape[0])
+        self._assemble(positions, volume, sub_ptr, sub_col, live_rows, w)
+        _scatter_rows(sub_ptr, w, self.ptr, self.val, live_rows)
+
+    def _assemble(self, positions, volume, ptr, col, rows, w):
+        """Weights of ``rows`` (by their surface flag) into ``w``, aligned with ``col``."""
+        kid = kernel_id(self.kernel)
+        radius = SUPPORT_FACTOR * self.h
+        pse_scale = pse.lattice_normalisation(self.h, self.dx, radius)
+        for scheme, chosen in ((self.scheme, rows[~self.surface[rows]]),
+                               (self.surface_scheme, rows[self.surface[rows]])):
+            if chosen.size == 0:
+                continue
+            assemble_weights(scheme, positions, volume, ptr, col, chosen, self.h, kid,
+                             pse_scale, w, self.cond)
+            if scheme in CORRECTED:
+                bad = chosen[~(self.cond[chosen] <= self.cond_limit)]
+                if bad.size:
+                    assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, bad,
+                                     self.h, kid, pse_scale, w, np.empty(self.n_rows))
+                    self.fallback[bad] = True
 
     def summary(self) -> dict:
         """Local counts and conditioning (reduce across ranks for global figures)."""
         c = self.cond[~np.isnan(self.cond)]
         return {
             "scheme": self.scheme,
+            "surface_scheme": self.surface_scheme,
             "kernel": self.kernel,
-            "rows": int(np.count_nonzero(np.diff(self.ptr))),
+            "rows": int(np.count_nonzero(self.end - self.ptr[:-1])),
+            "surface_rows": int(np.count_nonzero(self.surface & (self.end > self.ptr[:-1]))),
             "nnz": self.nnz,
-            "fallback": int(self.fallback_rows.size),
+            "fallback": int(np.count_nonzero(self.fallback)),
             "cond_min": float(c.min()) if c.size else float("nan"),
             "cond_median": float(np.median(c)) if c.size else float("nan"),
             "cond_max": float(c.max()) if c.size else float("nan"),
+            "cond_over_limit": int(np.count_nonzero(c > self.cond_limit)),
         }
 
 
@@ -79,6 +150,8 @@ def assemble_operator(
     dx,
     active_rows=None,
     cond_limit=DEFAULT_COND_LIMIT,
+    surface_rows=None,
+    surface_scheme=FALLBACK_SCHEME,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -94,6 +167,9 @@ def assemble_operator(
         Boolean mask over owned rows; rows outside it are stored empty.
     cond_limit:
         Rows whose correction matrices have a larger condition number fall back to PSE.
+    surface_rows, surface_scheme:
+        Boolean mask over owned rows assembled with ``surface_scheme`` instead of
+        ``scheme`` (the seed computes surface rows with PSE).
     """
     scheme = scheme_name(scheme)
     kid = kernel_id(kernel)
@@ -103,37 +179,90 @@ def assemble_operator(
     n_rows = neighbors.n_rows
     if active_rows is None:
         active_rows = np.ones(n_rows, dtype=np.bool_)
+    if surface_rows is None:
+        surface_rows = np.zeros(n_rows, dtype=np.bool_)
+    surface_scheme = scheme_name(surface_scheme)
+    kernel_id(kernel)
     rows = np.flatnonzero(active_rows).astype(np.int64)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
-    w = np.zeros(neighbors.nnz)
-    cond = np.full(n_rows, np.nan)
-    pse_scale = pse.lattice_normalisation(h, dx, radius)
-    assemble_weights(scheme, positions, volume, neighbors.ptr, neighbors.col, rows, h, kid,
-                     pse_scale, w, cond)
-    if scheme in CORRECTED:
-        bad = rows[~(cond[rows] <= cond_limit)]
-    else:
-        bad = np.zeros(0, dtype=np.int64)
-    if bad.size:
-        assemble_weights(FALLBACK_SCHEME, positions, volume, neighbors.ptr, neighbors.col,
-                         bad, h, kid, pse_scale, w, np.empty(n_rows))
-    ptr, col, val = _compact(neighbors.ptr, neighbors.col, w, active_rows)
-    return LaplacianOperator(ptr, col, val, scheme, kernel, h, cond, bad)
+    ptr, col = _compact(neighbors.ptr, neighbors.col, active_rows)
+    op = LaplacianOperator(
+        ptr=ptr, end=ptr[1:].copy(), col=col, val=np.zeros(col.shape[0]), scheme=scheme,
+        kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
+        fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
+        surface_scheme=surface_scheme, cond_limit=float(cond_limit),
+    )
+    op._assemble(positions, volume, ptr, col, rows, op.val)
+    return op
 
 
-def _compact(ptr, col, w, active_rows):
+def _compact(ptr, col, active_rows):
     if active_rows.all():
-        return ptr, col, w
+        return ptr, col
     lengths = np.diff(ptr) * active_rows
     new_ptr = np.zeros_like(ptr)
     np.cumsum(lengths, out=new_ptr[1:])
     keep = np.repeat(active_rows, np.diff(ptr))
-    return new_ptr, np.ascontiguousarray(col[keep]), np.ascontiguousarray(w[keep])
+    return new_ptr, np.ascontiguousarray(col[keep])
 
 
 @njit(cache=True)
-def _apply(ptr, col, val, x, out, scale):
+def _compact_rows(ptr, end, col, rows, alive):
+    """Move the live columns of each row to its front (order kept) and shorten it."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        k = ptr[i]
+        for m in range(ptr[i], end[i]):
+            j = col[m]
+            if alive[j]:
+                col[k] = j
+                k += 1
+        end[i] = k
+
+
+def _gather_rows(ptr, end, col, rows, n_rows):
+    """A CSR over all ``n_rows`` in which only ``rows`` are non-empty (for re-assembly)."""
+    lengths = np.zeros(n_rows, dtype=np.int64)
+    lengths[rows] = end[rows] - ptr[rows]
+    sub_ptr = np.zeros(n_rows + 1, dtype=np.int64)
+    np.cumsum(lengths, out=sub_ptr[1:])
+    sub_col = np.empty(int(sub_ptr[-1]), dtype=col.dtype)
+    _copy_rows(ptr, col, sub_ptr, sub_col, rows)
+    return sub_ptr, sub_col
+
+
+@njit(cache=True)
+def _copy_rows(ptr, col, sub_ptr, sub_col, rows):
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
+            sub_col[sub_ptr[i] + k] = col[ptr[i] + k]
+
+
+@njit(cache=True)
+def _scatter_rows(sub_ptr, sub_val, ptr, val, rows):
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
+            val[ptr[i] + k] = sub_val[sub_ptr[i] + k]
+
+
+@njit(cache=True)
+def _gershgorin(ptr, end, val):
+    bound = 0.0
+    for i in range(ptr.shape[0] - 1):
+        s = 0.0
+        a = 0.0
+        for k in range(ptr[i], end[i]):
+            s += val[k]
+            a += abs(val[k])
+        bound = max(bound, abs(s) + a)
+    return bound
+
+
+@njit(cache=True)
+def _apply(ptr, end, col, val, x, out, scale):
     # Unsigned indices (col is viewed as uint32) spare every load a negative-index
     # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
     # sums break the add chain; their order depends only on the row's column order
@@ -149,14 +278,14 @@ def _apply(ptr, col, val, x, out, scale):
         s2 = 0.0
         s3 = 0.0
         k = np.uint64(ptr[i])
-        end = np.uint64(ptr[i + 1])
-        while k + four <= end:
+        stop = np.uint64(end[i])
+        while k + four <= stop:
             s0 += val[k] * (x[col[k]] - xi)
             s1 += val[k + one] * (x[col[k + one]] - xi)
             s2 += val[k + two] * (x[col[k + two]] - xi)
             s3 += val[k + three] * (x[col[k + three]] - xi)
             k += four
-        while k < end:
+        while k < stop:
             s0 += val[k] * (x[col[k]] - xi)
             k += one
         out[i] = scale * ((s0 + s1) + (s2 + s3))

@@ -32,6 +32,20 @@ class Communicator:
     def min(self, value):
         return self.comm.allreduce(value, op=MPI.MIN)
 
+    def sum_array(self, values) -> np.ndarray:
+        """Element-wise sum of a float64 vector over ranks (one Allreduce)."""
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        out = np.empty_like(values)
+        self.comm.Allreduce(values, out, op=MPI.SUM)
+        return out
+
+    def max_array(self, values) -> np.ndarray:
+        """Element-wise maximum of a float64 vector over ranks (one Allreduce)."""
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        out = np.empty_like(values)
+        self.comm.Allreduce(values, out, op=MPI.MAX)
+        return out
+
     def all(self, flag: bool) -> bool:
         """True on every rank when ``flag`` is true on every rank."""
         return bool(self.comm.allreduce(bool(flag), op=MPI.LAND))

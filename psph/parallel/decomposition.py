@@ -65,13 +65,20 @@ class SlabDecomposition:
         ]
 
 
-def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0):
+VOLUMES = ("full", "cell")
+
+
+def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0, volumes="full"):
     """This rank's particles of ``lattice``: owned by position, plus ghosts.
 
     Ghosts are every other rank's particles within ``ghost_width`` of this rank's slab
-    along the slab axis, received through the halo. Returns
-    ``(particles, halo, decomposition)``.
+    along the slab axis, received through the halo. ``volumes`` is ``"full"`` (every
+    particle ``dx^3``) or ``"cell"`` (the part of its cell inside the box, see
+    :meth:`psph.lattice.Lattice.cell_volumes`). Returns ``(particles, halo,
+    decomposition)``.
     """
+    if volumes not in VOLUMES:
+        raise ValueError(f"unknown volumes {volumes!r}; choose one of {', '.join(VOLUMES)}")
     decomposition = SlabDecomposition.for_lattice(lattice, comm.size, axis)
     k0 = int(decomposition.plane_begin[comm.rank])
     k1 = int(decomposition.plane_end[comm.rank])
@@ -80,7 +87,10 @@ def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0):
     mine = decomposition.owner(positions[:, axis]) == comm.rank
     positions, gid, on_face = positions[mine], gid[mine], on_face[mine]
     halo = Halo.build(comm, decomposition, positions, ghost_width)
-    volume = np.full(positions.shape[0], lattice.particle_volume)
+    if volumes == "cell":
+        volume = lattice.cell_volumes(gid)
+    else:
+        volume = np.full(positions.shape[0], lattice.particle_volume)
     particles = Particles(
         positions=np.concatenate([positions, halo.ghosts_of(positions)]),
         gid=np.concatenate([gid, halo.ghosts_of(gid)]),

@@ -1,0 +1,608 @@
+"""A heated sheet: conduction plus the effects a scene names (case ``sheet``).
+
+This is the seed's laser-drilling model (section 2, 3.2 and 4.2; ``docs/laser-model.md``)
+and, with other effects, its verification cases: the flat plate under a uniform flux,
+a cooling hot box. The sheet ``[0, lx] x [0, ly] x [0, lz]`` (SI units) carries a
+node-centred lattice; the top face is ``z = lz`` and the beam points down -z.
+
+One step (:meth:`Simulation.step`):
+
+1. the integrator advances ``T`` with ``dT/dt = alpha lap(T) + sum of the sources``
+   (halo exchange inside every rate evaluation);
+2. the watchdog checks every live particle (finite, within the bounds);
+3. update effects run (removal: labels, rows rebuilt; sources refresh their lists);
+4. the diagnostics are reduced over ranks and appended to the time series.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time as _time
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from psph import checks, effects, labels
+from psph.diagnostics import EnergyLedger, TimeSeries
+from psph.effects.laser import LaserParams
+from psph.effects.losses import ConvectionParams, RadiationParams
+from psph.effects.removal import RemovalParams
+from psph.integrate import INTEGRATORS, diffusion_time_step, make_integrator, plan_steps
+from psph.kernels import KERNELS, SUPPORT_FACTOR
+from psph.lattice import Lattice
+from psph.neighbors import build_neighbor_list
+from psph.operator import DEFAULT_COND_LIMIT, assemble_operator
+from psph.parallel import distribute_lattice
+from psph.parallel.decomposition import VOLUMES
+from psph.schemes import SCHEMES
+
+
+class SetupError(ValueError):
+    """A scene that parses but cannot run (raised on every rank at once)."""
+
+
+class WatchdogError(RuntimeError):
+    """The run produced a non-finite or out-of-bounds temperature."""
+
+
+# --- the scene's sections -----------------------------------------------------------
+@dataclass(frozen=True)
+class Domain:
+    """``[domain]``: the sheet and its lattice spacing, in m (seed section 4.2)."""
+
+    dx: float
+    lx: float = 100e-6
+    ly: float = 200e-6
+    lz: float = 150e-6
+
+    def __post_init__(self):
+        checks.positive("domain", self, "dx", "lx", "ly", "lz")
+        try:
+            self.lattice()
+        except ValueError as exc:
+            raise ValueError(f"domain.{exc}") from None
+
+    def lattice(self) -> Lattice:
+        return Lattice((0.0, 0.0, 0.0), (self.lx, self.ly, self.lz), self.dx)
+
+
+@dataclass(frozen=True)
+class Material:
+    """``[material]``: stainless steel SS 316L (seed table 2), SI units."""
+
+    density: float = 7950.0  # kg/m^3
+    heat_capacity: float = 470.0  # J/(kg K)
+    conductivity: float = 20.0  # W/(m K)
+    initial_temperature: float = 300.0  # T_0, K
+    melting_temperature: float = 1723.0  # T_m, K
+
+    def __post_init__(self):
+        checks.positive("material", self, "density", "heat_capacity", "conductivity")
+        checks.temperature("material", self, "initial_temperature", "melting_temperature")
+        if not self.melting_temperature > self.initial_temperature:
+            raise ValueError(
+                f"material.melting_temperature = {self.melting_temperature!r} K must be above "
+                f"material.initial_temperature = {self.initial_temperature!r} K"
+            )
+
+    @property
+    def diffusivity(self) -> float:
+        return self.conductivity / (self.density * self.heat_capacity)
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """``[numerics]``: the Laplacian, the time step and the boundary treatment."""
+
+    scheme: str = "FMFS"  # interior rows
+    kernel: str = "wendland_quintic"
+    h_over_dx: float = 1.5
+    integrator: str = "euler"
+    chi: float = 0.25  # dt = chi dx^2 / alpha (seed eq. 4)
+    surface_scheme: str = "PSE"  # wall and laser-surface rows (the seed's choice)
+    volumes: str = "cell"  # "cell": face particles carry the part of their cell in the box
+    cond_limit: float = DEFAULT_COND_LIMIT
+    accept_unstable: bool = False  # run even if chi is above the stability limit
+
+    def __post_init__(self):
+        s = "numerics"
+        object.__setattr__(self, "scheme", str(self.scheme).upper())
+        object.__setattr__(self, "surface_scheme", str(self.surface_scheme).upper())
+        checks.choice(s, "scheme", self.scheme, SCHEMES)
+        checks.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
+        checks.choice(s, "kernel", self.kernel, tuple(KERNELS))
+        checks.choice(s, "integrator", str(self.integrator).lower(), tuple(INTEGRATORS))
+        checks.choice(s, "volumes", self.volumes, VOLUMES)
+        checks.positive(s, self, "h_over_dx", "chi", "cond_limit")
+
+
+@dataclass(frozen=True)
+class Time:
+    """``[time]``: the run goes from 0 to ``end`` (s); the last step lands on it."""
+
+    end: float = 150e-6
+
+    def __post_init__(self):
+        checks.positive("time", self, "end")
+
+
+@dataclass(frozen=True)
+class Output:
+    """``[output]``: where files go (``""``: nowhere; ``--out DIR`` sets it)."""
+
+    dir: str = ""
+    fields: bool = True  # write the final fields (fields.npz)
+
+
+@dataclass(frozen=True)
+class Parallel:
+    """``[parallel]``: the slab axis. Beam columns must stay on one rank: x or y."""
+
+    slab_axis: int = 1
+
+    def __post_init__(self):
+        checks.choice("parallel", "slab_axis", self.slab_axis, (0, 1))
+
+
+@dataclass(frozen=True)
+class Watchdog:
+    """``[watchdog]``: physical bounds of a live particle's temperature, K."""
+
+    min_temperature: float = 0.0
+    max_temperature: float = 1.0e5
+
+    def __post_init__(self):
+        if not self.max_temperature > self.min_temperature >= 0.0:
+            raise ValueError(
+                f"watchdog bounds [{self.min_temperature!r}, {self.max_temperature!r}] K must "
+                f"satisfy 0 <= min_temperature < max_temperature"
+            )
+
+
+@dataclass(frozen=True)
+class Effects:
+    """``[effects.*]``: the effects this scene switches on (absent = never built)."""
+
+    laser: LaserParams | None = None
+    convection: ConvectionParams | None = None
+    radiation: RadiationParams | None = None
+    removal: RemovalParams | None = None
+
+    def named(self) -> dict:
+        return {k: v for k, v in asdict_shallow(self).items() if v is not None}
+
+
+def asdict_shallow(obj) -> dict:
+    return {f: getattr(obj, f) for f in obj.__dataclass_fields__}
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """A whole ``sheet`` scene."""
+
+    domain: Domain
+    material: Material = field(default_factory=Material)
+    numerics: Numerics = field(default_factory=Numerics)
+    time: Time = field(default_factory=Time)
+    effects: Effects = field(default_factory=Effects)
+    output: Output = field(default_factory=Output)
+    parallel: Parallel = field(default_factory=Parallel)
+    watchdog: Watchdog = field(default_factory=Watchdog)
+
+    def __post_init__(self):
+        laser = self.effects.laser
+        if laser is not None and laser.start >= self.time.end:
+            raise ValueError(
+                f"effects.laser.start = {laser.start!r} s is not before time.end = "
+                f"{self.time.end!r} s: the pulse would never be on"
+            )
+
+
+SECTIONS = {
+    "domain": Domain, "material": Material, "numerics": Numerics, "time": Time,
+    "output": Output, "parallel": Parallel, "watchdog": Watchdog,
+}
+"""Plain sections of a ``sheet`` scene; ``[effects.NAME]`` tables come from
+:func:`psph.effects.parameter_classes`."""
+
+
+# --- the simulation -----------------------------------------------------------------
+class Simulation:
+    """Set up once (lattice, neighbours, weights, effects), then :meth:`step`."""
+
+    def __init__(self, config: Sheet, comm):
+        self.config = config
+        self.comm = comm
+        self.timers = defaultdict(float)
+        comm.barrier()
+        t_start = _time.perf_counter()
+        num, mat = config.numerics, config.material
+        self.lattice = lattice = config.domain.lattice()
+        self.dx = dx = config.domain.dx
+        self.kernel = num.kernel
+        h = num.h_over_dx * dx
+        radius = SUPPORT_FACTOR * h
+        self.particles, self.halo, _ = distribute_lattice(
+            lattice, comm, config.parallel.slab_axis, radius, num.volumes)
+        p = self.particles
+        n = p.n_owned
+        self.ijk = np.ascontiguousarray(lattice.indices(p.gid).astype(np.int32))
+        self.label = labels.initial_labels(self.ijk, lattice.counts)
+        t_lattice = _time.perf_counter()
+        neighbors = build_neighbor_list(p.positions, n, radius, p.gid)
+        t_neighbors = _time.perf_counter()
+        self.operator = assemble_operator(
+            p.positions, p.volume, neighbors, num.scheme, num.kernel, h, dx,
+            cond_limit=num.cond_limit, surface_rows=labels.is_surface(self.label[:n]),
+            surface_scheme=num.surface_scheme,
+        )
+        del neighbors
+        t_weights = _time.perf_counter()
+
+        self.alpha = mat.diffusivity
+        self.melting_temperature = mat.melting_temperature
+        self.initial_temperature = mat.initial_temperature
+        self.heat_capacity = mat.density * mat.heat_capacity * p.volume[:n]
+        self.stability = self._stability()
+        self.steps, self.dt = plan_steps(0.0, config.time.end,
+                                         diffusion_time_step(num.chi, dx, self.alpha))
+        self.field = np.full(p.n_local, mat.initial_temperature)
+        self.previous = np.empty(n)
+        self.removed_time = np.full(n, np.nan)
+        self.removed_temperature = np.full(n, np.nan)
+        self.ledger = EnergyLedger()
+        self.integrator = make_integrator(num.integrator, n, p.n_local)
+        self.effects = effects.build(config.effects.named(), self)
+        self.sources = [e for e in self.effects if e.kind == "source"]
+        self.updates = [e for e in self.effects if e.kind == "update"]
+        self._stage_power = []
+        self.step_index = 0
+        self.t = 0.0
+        self.penetration_time = math.nan
+        self.extremes = {"min_temperature": math.inf, "max_temperature": -math.inf,
+                         "max_step_rise": 0.0}
+        comm.barrier()
+        t_end = _time.perf_counter()
+        self.setup_times = {
+            "lattice": comm.max(t_lattice - t_start),
+            "neighbors": comm.max(t_neighbors - t_lattice),
+            "weights": comm.max(t_weights - t_neighbors),
+            "setup": comm.max(t_end - t_start),
+        }
+
+    # --- setup helpers ---------------------------------------------------------------
+    def _stability(self) -> dict:
+        """The largest stable ``chi`` of the integrator for this operator.
+
+        Every eigenvalue of ``alpha lap`` has ``|lambda| <= alpha B`` (Gershgorin bound
+        ``B``), so the step is stable on the real axis when ``dt alpha B <= L``, the
+        integrator's real stability interval: ``chi_stable = L / (B dx^2)``.
+        """
+        num = self.config.numerics
+        bound = self.comm.max(self.operator.stability_bound())
+        limit = INTEGRATORS[str(num.integrator).lower()].real_stability_limit
+        chi_stable = limit / (bound * self.dx**2) if bound > 0 else math.inf
+        if num.chi > chi_stable and not num.accept_unstable:
+            raise SetupError(
+                f"numerics.chi = {num.chi!r} is above the stability limit chi <= "
+                f"{chi_stable:.4g} of the {num.integrator} integrator for this operator "
+                f"({num.scheme}/{num.surface_scheme}, {num.kernel}, h = {num.h_over_dx} dx; "
+                f"Gershgorin bound {bound:.4g} /m^2); lower numerics.chi, or set "
+                f"numerics.accept_unstable = true to run anyway"
+            )
+        return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": num.chi}
+
+    # --- the rate --------------------------------------------------------------------
+    def rate(self, field, t, out):
+        """``dT/dt`` of the owned particles into ``out`` (the integrators' callback)."""
+        t0 = _time.perf_counter()
+        self.halo.update(field)
+        self.operator.apply(field, out, self.alpha)
+        t1 = _time.perf_counter()
+        self.timers["conduction"] += t1 - t0
+        absorbed = 0.0
+        lost = 0.0
+        for effect in self.sources:
+            power = effect.add_rate(field, t, out)
+            if effect.ledger == "absorbed":
+                absorbed += power
+            else:
+                lost += power
+            t2 = _time.perf_counter()
+            self.timers[effect.name] += t2 - t1
+            t1 = t2
+        self._stage_power.append((absorbed, lost))
+
+    # --- one step --------------------------------------------------------------------
+    def step(self) -> dict:
+        """Advance one step; return this step's diagnostics row (the same on every rank)."""
+        n = self.particles.n_owned
+        dt = self.dt
+        t = self.step_index * dt
+        self.previous[:] = self.field[:n]
+        self._stage_power.clear()
+        self.integrator.step(self.field, t, dt, self.rate)
+        weights = self.integrator.weights
+        absorbed = dt * sum(b * p[0] for b, p in zip(weights, self._stage_power))
+        lost = dt * sum(b * p[1] for b, p in zip(weights, self._stage_power))
+        self.step_index += 1
+        self.t = t_new = self.step_index * dt
+        wd = self.config.watchdog
+        bad = _first_bad(self.field, self.label, n, wd.min_temperature, wd.max_temperature)
+        removed_now = 0
+        t1 = _time.perf_counter()
+        for update in self.updates:
+            removed_now += update.after_step(self.field, t_new)
+            t2 = _time.perf_counter()
+            self.timers[update.name] += t2 - t1
+            t1 = t2
+        if removed_now:
+            for source in self.sources:
+                source.refresh()
+            self.timers["refresh"] += _time.perf_counter() - t1
+        row = self._diagnostics(bad, absorbed, lost)
+        if row["n_bad"] > 0:
+            self._fail(bad)
+        return row
+
+    def _diagnostics(self, bad, absorbed, lost) -> dict:
+        """Reduce this step's figures over ranks (one sum and one max) into a row."""
+        n = self.particles.n_owned
+        top = self.lattice.hi[2]
+        local = _statistics(self.field, self.previous, self.label, self.heat_capacity,
+                            self.particles.volume, self.particles.positions, self.ijk, n,
+                            self.initial_temperature, top)
+        (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
+        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen,
+                                    1.0 if bad >= 0 else 0.0, absorbed, lost])
+        maxs = self.comm.max_array([max_t, -min_t, depth, rise])
+        self.ledger.absorbed += float(sums[8])
+        self.ledger.lost += float(sums[9])
+        lat = self.lattice
+        cylinder = math.pi * self._beam_radius() ** 2 * (lat.hi[2] - lat.lo[2])
+        full = sums[6] > 0
+        if full and math.isnan(self.penetration_time):
+            self.penetration_time = self.t
+        ex = self.extremes
+        ex["max_temperature"] = max(ex["max_temperature"], maxs[0])
+        ex["min_temperature"] = min(ex["min_temperature"], -maxs[1])
+        ex["max_step_rise"] = max(ex["max_step_rise"], maxs[3])
+        stored = float(sums[5])
+        return {
+            "step": self.step_index,
+            "time": self.t,
+            "removed_volume_pct": 100.0 * sums[0] / cylinder,
+            "penetration_depth": float(maxs[2]),
+            "full_penetration": int(full),
+            "max_temperature": float(maxs[0]),
+            "min_temperature": float(-maxs[1]),
+            "n_interior": int(sums[1]),
+            "n_wall": int(sums[2]),
+            "n_surface": int(sums[3]),
+            "n_removed": int(sums[4]),
+            "absorbed": self.ledger.absorbed,
+            "lost": self.ledger.lost,
+            "stored": stored,
+            "removed_energy": self.ledger.removed,
+            "residual": self.ledger.residual(stored),
+            "relative_residual": self.ledger.relative_residual(stored),
+            "absorbed_power": float(sums[8]) / self.dt,
+            "lost_power": float(sums[9]) / self.dt,
+            "wall_time": 0.0,
+            "n_bad": int(sums[7]),
+        }
+
+    def _beam_radius(self) -> float:
+        laser = self.config.effects.laser
+        return laser.beam_radius if laser is not None else LaserParams().beam_radius
+
+    def _fail(self, bad):
+        """Name the first bad particle (on the lowest rank that has one) and raise on
+        every rank. Collective: every rank re-evaluates the rates at the start of the
+        failing step, term by term, so the message can show what produced the value."""
+        n = self.particles.n_owned
+        field = self.field
+        failed = field[:n].copy()
+        field[:n] = self.previous
+        self.halo.update(field)
+        parts = {"conduction": self.operator.apply(field, np.zeros(n), self.alpha)}
+        for effect in self.sources:
+            parts[effect.name] = np.zeros(n)
+            effect.add_rate(field, self.t - self.dt, parts[effect.name])
+        field[:n] = failed
+        message = self._describe(bad, parts) if bad >= 0 else None
+        messages = [m for m in self.comm.allgather(message) if m]
+        raise WatchdogError(messages[0])
+
+    def _describe(self, i, parts) -> str:
+        p = self.particles
+        x = p.positions[i]
+        rates = ", ".join(f"{name} {rate[i]:.6g} K/s" for name, rate in parts.items())
+        wd = self.config.watchdog
+        return (
+            f"watchdog: step {self.step_index} (t = {self.t:.6g} s): particle gid "
+            f"{int(p.gid[i])} at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) m, label "
+            f"{labels.NAMES[int(self.label[i])]}, has T = {self.field[i]!r} K (it was "
+            f"{self.previous[i]!r} K; bounds [{wd.min_temperature}, {wd.max_temperature}] K); "
+            f"rates at the start of the step: {rates}"
+        )
+
+
+@njit(cache=True)
+def _first_bad(field, label, n, lo, hi):
+    """Index of the first live owned particle whose T is not finite or out of bounds."""
+    for i in range(n):
+        if label[i] == 3:
+            continue
+        t = field[i]
+        if not (t >= lo and t <= hi):  # also catches NaN
+            return i
+    return -1
+
+
+@njit(cache=True)
+def _statistics(field, previous, label, heat_capacity, volume, positions, ijk, n, t0, top):
+    removed_volume = 0.0
+    counts = np.zeros(4)
+    stored = 0.0
+    full = 0.0
+    max_t = -np.inf
+    min_t = np.inf
+    depth = 0.0
+    rise = 0.0
+    for i in range(n):
+        lab = label[i]
+        counts[lab] += 1.0
+        if lab == 3:
+            removed_volume += volume[i]
+            depth = max(depth, top - positions[i, 2])
+            if ijk[i, 2] == 0:
+                full = 1.0
+            continue
+        t = field[i]
+        stored += heat_capacity[i] * (t - t0)
+        max_t = max(max_t, t)
+        min_t = min(min_t, t)
+        rise = max(rise, t - previous[i])
+    return (removed_volume, counts[0], counts[1], counts[2], counts[3], stored, full, max_t,
+            min_t, depth, rise)
+
+
+# --- a whole run ----------------------------------------------------------------------
+def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
+    """Set up and run ``config`` on ``comm``; every rank returns the same result.
+
+    Returns ``{"summary": dict, "series": list of rows, "fields": dict or None}``;
+    ``fields`` (gathered by global id, on the root rank only) holds ``gid``,
+    ``position``, ``temperature``, ``label`` and ``removed_time`` when ``keep_fields``
+    is set or the scene writes fields. With ``config.output.dir`` set, the root rank
+    writes ``diagnostics.csv`` (every step), ``summary.json`` and ``fields.npz`` there;
+    a watchdog failure writes ``failure.json`` and ``fields_at_failure.npz`` first,
+    then raises :class:`WatchdogError` on every rank.
+    """
+    sim = Simulation(config, comm)
+    out_dir = Path(config.output.dir) if config.output.dir else None
+    if out_dir is not None and comm.is_root:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "scene.json").write_text(json.dumps(scene_dict(config), indent=2))
+    series = TimeSeries(out_dir / "diagnostics.csv" if out_dir is not None and comm.is_root
+                        else None)
+    comm.barrier()
+    t_loop = _time.perf_counter()
+    try:
+        for _ in range(sim.steps):
+            row = sim.step()
+            row.pop("n_bad")
+            row["wall_time"] = _time.perf_counter() - t_loop
+            series.append(row)
+            if progress is not None:
+                progress(sim, row)
+    except WatchdogError as exc:
+        series.close()
+        fields = gather_fields(sim)
+        if out_dir is not None and comm.is_root:
+            failure = {"error": str(exc), "step": sim.step_index, "time": sim.t,
+                       "summary": summarise(sim, series, _time.perf_counter() - t_loop)}
+            (out_dir / "failure.json").write_text(json.dumps(failure, indent=2, default=float))
+            np.savez(out_dir / "fields_at_failure.npz", **fields)
+        raise
+    comm.barrier()
+    loop_time = _time.perf_counter() - t_loop
+    series.close()
+    summary = summarise(sim, series, loop_time)
+    fields = None
+    if keep_fields or (out_dir is not None and config.output.fields):
+        fields = gather_fields(sim)
+    if out_dir is not None and comm.is_root:
+        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        if config.output.fields:
+            np.savez(out_dir / "fields.npz", **fields)
+    return {"summary": summary, "series": series.rows, "fields": fields if keep_fields else None}
+
+
+def gather_fields(sim) -> dict | None:
+    """The owned fields of every rank, sorted by global id, on the root rank."""
+    comm = sim.comm
+    n = sim.particles.n_owned
+    gid = sim.particles.gid[:n]
+    out = {}
+    for name, values in (("position", sim.particles.positions[:n]),
+                         ("temperature", sim.field[:n]), ("label", sim.label[:n]),
+                         ("removed_time", sim.removed_time)):
+        g, v = comm.gather_by_gid(gid, values)
+        out[name] = v
+        out["gid"] = g
+    return out if comm.is_root else None
+
+
+def summarise(sim, series, loop_time) -> dict:
+    """The run summary (same on every rank): the last diagnostics row and the run's
+    totals, extremes, conditioning, stability, timings and active effects."""
+    comm = sim.comm
+    last = series.rows[-1] if series.rows else {}
+    op = sim.operator.summary()
+    cond = comm.gather(sim.operator.cond[~np.isnan(sim.operator.cond)])
+    cond_stats = None
+    if comm.is_root:
+        c = np.concatenate(cond)
+        cond_stats = {"min": float(c.min()), "median": float(np.median(c)),
+                      "max": float(c.max()), "over_limit": int(np.count_nonzero(
+                          c > sim.config.numerics.cond_limit))} if c.size else {}
+    cond_stats = comm.bcast(cond_stats)
+    timers = {name: comm.max(value) for name, value in sorted(sim.timers.items())}
+    num = sim.config.numerics
+    return {
+        "scheme": num.scheme, "surface_scheme": num.surface_scheme, "kernel": num.kernel,
+        "h_over_dx": num.h_over_dx, "dx": sim.dx, "integrator": num.integrator,
+        "particles": comm.sum(sim.particles.n_owned), "ranks": comm.size,
+        "steps": sim.step_index, "dt": sim.dt, "t_end": sim.t,
+        "effects": [e.name for e in sim.effects],
+        "removed_volume_pct": last.get("removed_volume_pct", 0.0),
+        "full_penetration": bool(last.get("full_penetration", 0)),
+        "penetration_time": sim.penetration_time,
+        "penetration_depth": last.get("penetration_depth", 0.0),
+        "max_temperature": last.get("max_temperature", sim.initial_temperature),
+        "labels": {k: last.get(f"n_{k}", 0) for k in ("interior", "wall", "surface", "removed")},
+        "energy": {k: last.get(k, 0.0) for k in ("absorbed", "lost", "stored", "removed_energy",
+                                                  "residual", "relative_residual")},
+        "extremes": dict(sim.extremes),
+        "stability": sim.stability,
+        "conditioning": cond_stats,
+        "fallback_rows": comm.sum(op["fallback"]),
+        "nnz": comm.sum(op["nnz"]),
+        "time": {**sim.setup_times, "loop": loop_time, "per_effect": timers},
+    }
+
+
+def scene_dict(config: Sheet) -> dict:
+    """The scene as plain data (for ``scene.json`` and the summary)."""
+    return asdict(config)
+
+
+def check_output_dir(path: str) -> str | None:
+    """Why ``output.dir = path`` cannot be written, or None if it can (creates nothing)."""
+    if not path:
+        return None
+    p = Path(path).absolute()
+    if p.exists() and not p.is_dir():
+        return f"output.dir = {path!r} exists and is not a directory"
+    parent = p
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"output.dir = {path!r} cannot be created: {str(parent)!r} is not a directory"
+    if not os.access(parent, os.W_OK | os.X_OK) or _read_only(parent):
+        return f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable"
+    return None
+
+
+def _read_only(path) -> bool:
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except OSError:
+        return True

@@ -1,0 +1,85 @@
+"""Surface losses (seed eq. 3): ``q_l = h_c (T_s - T_inf) + eps sigma (T_s^4 - T_inf^4)``,
+as two effects, ``[effects.convection]`` and ``[effects.radiation]``.
+
+Both act on every live surface particle (WALL and SURFACE: every free surface) with
+the area it represents: its share of the box's faces for a particle on an outer face
+(:meth:`psph.lattice.Lattice.face_areas`; they add up to the box's area exactly), and
+``dx^2`` for a particle on a surface opened by removal. The cooling of particle ``i``
+is ``dT_i/dt -= q_l(T_i) A_i / (rho c_p V_i)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from psph import checks, labels
+
+
+class _SurfaceLoss:
+    kind = "source"
+    ledger = "lost"
+
+    def __init__(self, params, sim):
+        self.params = params
+        self.sim = sim
+        n = sim.particles.n_owned
+        self.box_area = sim.lattice.face_areas(sim.particles.gid[:n])
+        self.refresh()
+
+    def refresh(self):
+        sim = self.sim
+        n = sim.particles.n_owned
+        self.index = np.flatnonzero(labels.is_surface(sim.label[:n]))
+        area = self.box_area[self.index]
+        self.area = np.where(area > 0.0, area, sim.lattice.dx**2)
+        self.per_kelvin = self.area / sim.heat_capacity[self.index]
+
+    def add_rate(self, field, t, out) -> float:
+        flux = self.flux(field[self.index])
+        out[self.index] -= flux * self.per_kelvin
+        return float(np.dot(flux, self.area))
+
+
+@dataclass(frozen=True)
+class ConvectionParams:
+    """``[effects.convection]`` (seed table 2)."""
+
+    coefficient: float = 20.0  # h_c, W/(m^2 K)
+    ambient: float = 300.0  # T_inf, K
+
+    def __post_init__(self):
+        checks.non_negative("effects.convection", self, "coefficient")
+        checks.temperature("effects.convection", self, "ambient")
+
+
+class Convection(_SurfaceLoss):
+    name = "convection"
+    Params = ConvectionParams
+
+    def flux(self, temperature):
+        return self.params.coefficient * (temperature - self.params.ambient)
+
+
+@dataclass(frozen=True)
+class RadiationParams:
+    """``[effects.radiation]`` (seed table 2)."""
+
+    emissivity: float = 0.4
+    stefan_boltzmann: float = 5.67e-8  # W/(m^2 K^4), the seed's value
+    ambient: float = 300.0  # K
+
+    def __post_init__(self):
+        checks.fraction("effects.radiation", self, "emissivity")
+        checks.positive("effects.radiation", self, "stefan_boltzmann")
+        checks.temperature("effects.radiation", self, "ambient")
+
+
+class Radiation(_SurfaceLoss):
+    name = "radiation"
+    Params = RadiationParams
+
+    def flux(self, temperature):
+        p = self.params
+        return p.emissivity * p.stefan_boltzmann * (temperature**4 - p.ambient**4)

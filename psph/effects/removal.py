@@ -1,0 +1,70 @@
+"""Removal at the melting point, with the label update of :mod:`psph.labels`.
+
+After every step: particles with ``T >= T_m`` melt and are deleted; their neighbours
+become surface particles (seed section 3.2). Under MPI the molten flags and then the
+labels go through the halo, so a particle next to a molten particle on another rank
+becomes surface in the same step, and every rank rebuilds the rows that saw a molten
+particle. Each removed particle carries its energy ``rho c_p V (T - T_0)`` out of the
+stored energy into the ledger's "removed" account.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from psph import checks, labels
+
+
+@dataclass(frozen=True)
+class RemovalParams:
+    """``[effects.removal]``; the melting temperature is ``material.melting_temperature``."""
+
+    candidates: str = "nearest"  # "nearest" (26 lattice neighbours) or "support" (2h)
+
+    def __post_init__(self):
+        checks.choice("effects.removal", "candidates", self.candidates, labels.CANDIDATE_RULES)
+
+
+class Removal:
+    name = "removal"
+    kind = "update"
+    Params = RemovalParams
+
+    def __init__(self, params: RemovalParams, sim):
+        self.params = params
+        self.sim = sim
+        self.molten = np.zeros(sim.particles.n_local, dtype=np.uint8)
+        self.nearest = params.candidates == "nearest"
+
+    def after_step(self, field, t) -> int:
+        """Apply the four steps at time ``t`` (end of the step); return the global
+        number of particles removed."""
+        sim = self.sim
+        n = sim.particles.n_owned
+        label = sim.label
+        molten = self.molten
+        molten[:] = 0
+        melt = (field[:n] >= sim.melting_temperature) & (label[:n] != labels.REMOVED)
+        molten[:n] = melt
+        gone = np.flatnonzero(melt)
+        energy = float(np.dot(sim.heat_capacity[gone], field[gone] - sim.initial_temperature))
+        count, energy = sim.comm.sum_array([gone.size, energy])
+        if count == 0:
+            return 0
+        sim.ledger.removed += float(energy)
+        sim.halo.update(molten)
+        op = sim.operator
+        affected = np.zeros(n, dtype=np.bool_)
+        labels.mark_candidates(op.ptr, op.end, op.col, molten, label, sim.ijk, self.nearest,
+                               affected)
+        label[gone] = labels.REMOVED
+        sim.removed_time[gone] = t
+        sim.removed_temperature[gone] = field[gone]
+        sim.halo.update(label)
+        alive = label != labels.REMOVED
+        rows = np.flatnonzero(affected | melt)
+        op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
+                        labels.is_surface(label[:n]))
+        return int(count)
