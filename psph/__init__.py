@@ -1,1 +1,9 @@
-"""psph: parallel meshfree thermal solver for laser drilling."""
+"""psph: a parallel meshfree (SPH) solver for the thermal simulation of laser drilling.
+
+``psph.load`` and ``psph.run`` (see :mod:`psph.api`) run scenes from Python; the
+command line is ``python -m psph``.
+"""
+
+from psph.api import load, run
+
+__all__ = ["load", "run"]

@@ -40,7 +40,7 @@ def choice(section: str, name: str, value, choices):
     if value not in choices:
         import difflib
 
-        match = difflib.get_close_matches(str(value), list(choices), n=1)
+        match = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
         hint = f" (did you mean {match[0]!r}?)" if match else ""
         raise ValueError(
             f"{section}.{name} = {value!r} is not known{hint}; choose one of "

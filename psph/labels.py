@@ -66,8 +66,27 @@ def is_surface(label) -> np.ndarray:
 
 
 @njit(cache=True)
-def mark_candidates(ptr, end, col, molten, label, ijk, nearest, affected):
-    """Steps 2 and 3 over the owned rows.
+def neighbours_of(ptr, end, col, rows, n_owned):
+    """Sorted unique owned particles in the rows ``rows`` (with the rows themselves)."""
+    total = rows.shape[0]
+    for m in range(rows.shape[0]):
+        total += end[rows[m]] - ptr[rows[m]]
+    out = np.empty(total, dtype=np.int64)
+    n = 0
+    for m in range(rows.shape[0]):
+        i = rows[m]
+        out[n] = i
+        n += 1
+        for k in range(ptr[i], end[i]):
+            if col[k] < n_owned:
+                out[n] = col[k]
+                n += 1
+    return np.unique(out[:n])
+
+
+@njit(cache=True)
+def mark_candidates(ptr, end, col, rows, molten, label, ijk, nearest, affected):
+    """Steps 2 and 3 over the owned ``rows`` (those that can see a molten particle).
 
     ``molten`` (uint8, owned and ghost, halo-current) marks this step's molten
     particles. Every live, non-molten owned row with a molten neighbour is flagged in
@@ -77,7 +96,8 @@ def mark_candidates(ptr, end, col, molten, label, ijk, nearest, affected):
     a molten particle" are exactly the rows that see it, on any rank.
     """
     new = 0
-    for i in range(ptr.shape[0] - 1):
+    for m in range(rows.shape[0]):
+        i = rows[m]
         if label[i] == REMOVED or molten[i]:
             continue
         for k in range(ptr[i], end[i]):
@@ -170,9 +190,9 @@ def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, out):
 
     The colour ``c`` is 1 in the void and 0 in the material, and
     ``grad c_i = sum_{j void} V grad_i W_ij`` over the lattice nodes ``j`` of the
-    support of ``i`` that are void: removed particles, and the nodes above the top
-    face, where the beam comes from. (Nodes outside the other faces do not count: no
-    beam reaches them.) ``grad c`` points from the material into the void, so
+    support of ``i`` that are void: removed particles, and every node above the top
+    face (over the whole plane ``z > lz``, where the beam comes from). Nodes outside
+    the other faces do not count: no beam reaches them. ``grad c`` points from the material into the void, so
     ``n = grad c / |grad c|``. Only positions and labels are read, never a removed
     particle's temperature. Writes ``(n_x, n_y, n_z, |grad c|)`` into ``out``.
     """
@@ -186,11 +206,10 @@ def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, out):
             a = ijk[i, 0] + offsets[q, 0]
             b = ijk[i, 1] + offsets[q, 1]
             c = ijk[i, 2] + offsets[q, 2]
-            if a < 0 or a >= counts[0] or b < 0 or b >= counts[1] or c < 0:
-                continue
             if c < counts[2]:
-                lab = grid[a - origin[0], b - origin[1], c - origin[2]]
-                if lab != REMOVED:
+                if a < 0 or a >= counts[0] or b < 0 or b >= counts[1] or c < 0:
+                    continue
+                if grid[a - origin[0], b - origin[1], c - origin[2]] != REMOVED:
                     continue
             o0 = offsets[q, 0] * dx
             o1 = offsets[q, 1] * dx

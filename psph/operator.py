@@ -48,6 +48,7 @@ class LaplacianOperator:
     surface: np.ndarray  # bool per owned row: assembled with surface_scheme
     surface_scheme: str = FALLBACK_SCHEME
     cond_limit: float = DEFAULT_COND_LIMIT
+    mirror: tuple | None = None  # (lo, hi): box faces that reflect for BSH/PSE rows
 
     @property
     def n_rows(self) -> int:
@@ -114,12 +115,13 @@ class LaplacianOperator:
             if chosen.size == 0:
                 continue
             assemble_weights(scheme, positions, volume, ptr, col, chosen, self.h, kid,
-                             pse_scale, w, self.cond)
+                             pse_scale, w, self.cond, self.mirror)
             if scheme in CORRECTED:
                 bad = chosen[~(self.cond[chosen] <= self.cond_limit)]
                 if bad.size:
                     assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, bad,
-                                     self.h, kid, pse_scale, w, np.empty(self.n_rows))
+                                     self.h, kid, pse_scale, w, np.empty(self.n_rows),
+                                     self.mirror)
                     self.fallback[bad] = True
 
     def summary(self) -> dict:
@@ -152,6 +154,7 @@ def assemble_operator(
     cond_limit=DEFAULT_COND_LIMIT,
     surface_rows=None,
     surface_scheme=FALLBACK_SCHEME,
+    mirror=None,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -170,6 +173,9 @@ def assemble_operator(
     surface_rows, surface_scheme:
         Boolean mask over owned rows assembled with ``surface_scheme`` instead of
         ``scheme`` (the seed computes surface rows with PSE).
+    mirror:
+        ``(lo, hi)`` of a box whose faces reflect for the BSH and PSE rows (insulated
+        faces by mirror images; needs cell volumes), or None.
     """
     scheme = scheme_name(scheme)
     kid = kernel_id(kernel)
@@ -191,7 +197,7 @@ def assemble_operator(
         ptr=ptr, end=ptr[1:].copy(), col=col, val=np.zeros(col.shape[0]), scheme=scheme,
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
         fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
-        surface_scheme=surface_scheme, cond_limit=float(cond_limit),
+        surface_scheme=surface_scheme, cond_limit=float(cond_limit), mirror=mirror,
     )
     op._assemble(positions, volume, ptr, col, rows, op.val)
     return op

@@ -73,3 +73,93 @@ def test_bad_input_exits_2_on_every_rank_at_once():
 def test_unknown_scene_is_named():
     with pytest.raises(scene.SceneError, match="gaussian_puls'.*did you mean 'gaussian_pulse'"):
         scene.load("gaussian_puls")
+
+
+# --- the laser scene (case "sheet") ---------------------------------------------------
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--set", "effects.laser.powr=50"],
+         "unknown key effects.laser.powr (did you mean 'power'?)"),
+        (["--set", "effects.lazer.power=50"],
+         "unknown effect [effects.lazer] (did you mean 'laser'?)"),
+        (["--set", "domian.dx=5e-6"], "unknown section [domian] (did you mean 'domain'?)"),
+        (["--set", "material.density='steel'"],
+         "material.density = 'steel' must be of type float, not str"),
+        (["--set", "numerics.accept_unstable=1"],
+         "numerics.accept_unstable = 1 must be of type bool, not int"),
+        (["--set", "material.density=0"], "material.density = 0.0 must be a positive number"),
+        (["--set", "material.conductivity=-20"],
+         "material.conductivity = -20.0 must be a positive number"),
+        (["--set", "effects.laser.beam_radius=0"],
+         "effects.laser.beam_radius = 0.0 must be a positive number"),
+        (["--set", "material.initial_temperature=-5"],
+         "material.initial_temperature = -5.0 K is not a temperature: it must be above 0 K"),
+        (["--set", "effects.radiation.ambient=-1"],
+         "effects.radiation.ambient = -1.0 K is not a temperature"),
+        (["--dx", "3e-6"], "domain.dx = 3e-06 does not divide the box side x"),
+        (["--scheme", "SPH"], "numerics.scheme = 'SPH' is not known (did you mean 'BSH'?); "
+                              "choose one of 'BSH', 'PSE', 'RKPM', 'CSPM', 'ICSPM', 'FMFS'"),
+        (["--set", "numerics.surface_scheme='RKPN'"], "numerics.surface_scheme = 'RKPN' is not known"),
+        (["--kernel", "gauss"], "numerics.kernel = 'gauss' is not known; choose one of "
+                                "'cubic_spline', 'wendland_quintic'"),
+        (["--set", "effects.laser.start=100e-6", "--set", "effects.laser.end=50e-6"],
+         "effects.laser.end = 5e-05 s must be after effects.laser.start = 0.0001 s"),
+        (["--set", "effects.laser.profile='flat'"],
+         "effects.laser.profile = 'flat' is not known; choose one of 'as_printed', 'normalised'"),
+        (["--chi", "2.0"], "numerics.chi = 2.0 is above the stability limit chi <= 0.2689 of the euler"),
+        (["--out", "/proc/psph-out"], "output.dir = '/proc/psph-out' cannot be written"),
+        (["--out", "README.md/out"], "output.dir = 'README.md/out' cannot be created"),
+        (["--set", "parallel.slab_axis=2"], "parallel.slab_axis = 2 is not known; choose one of 0, 1"),
+    ],
+)
+def test_bad_laser_scene_gives_one_message_and_status_2(args, message, tmp_path):
+    scene_file = tmp_path / "laser.toml"
+    scene_file.write_text((ROOT / "run" / "laser_27k.toml").read_text().replace(
+        'dir = "out/laser_27k"', f'dir = "{tmp_path / "out"}"'))
+    proc = psph(str(scene_file), *args)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert message in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()  # no partial output
+
+
+def test_missing_required_values(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('schema_version = 1\ncase = "sheet"\n[domain]\nlx = 1e-4\n')
+    proc = psph(str(bad), "--check")
+    assert proc.returncode == 2 and "missing required key domain.dx (a float)" in proc.stderr
+    bad.write_text('case = "sheet"\n[domain]\ndx = 5e-6\n')
+    proc = psph(str(bad), "--check")
+    assert proc.returncode == 2 and "missing required key schema_version" in proc.stderr
+
+
+def test_bad_laser_scene_exits_2_on_every_rank_at_once(tmp_path):
+    proc = psph("laser_27k", "--chi", "2.0", "--out", str(tmp_path / "o"), ranks=2, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.count("psph: error: ") == 1 and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_laser_scene_check_and_run_with_output(tmp_path):
+    proc = psph("laser_27k", "--check")
+    assert proc.returncode == 0 and "valid sheet scene; 26691 particles" in proc.stdout
+    out = tmp_path / "o"
+    proc = psph("laser_27k", "--scheme", "PSE", "--set", "time.end=20e-6", "--out", str(out),
+                ranks=2, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "removed volume" in proc.stdout and "energy: absorbed" in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["ranks"] == 2 and summary["steps"] == 18
+    rows = (out / "diagnostics.csv").read_text().splitlines()
+    assert len(rows) == 1 + summary["steps"] and rows[0].startswith("step,time,removed_volume_pct")
+
+
+def test_default_run_without_arguments(tmp_path):
+    """``python -m psph`` alone runs the seed's laser case at 27k and prints a summary."""
+    cmd = [sys.executable, "-m", "psph"]
+    proc = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("laser_27k: FMFS inside, PSE on surfaces")
+    assert "particles 26691, steps 129" in proc.stdout
+    assert (tmp_path / "out" / "laser_27k" / "summary.json").exists()

@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import tempfile
 import time as _time
 from collections import defaultdict
 from dataclasses import asdict, dataclass, field
@@ -40,6 +41,8 @@ from psph.operator import DEFAULT_COND_LIMIT, assemble_operator
 from psph.parallel import distribute_lattice
 from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
+
+WALLS = ("mirror", "one_sided")
 
 
 class SetupError(ValueError):
@@ -106,6 +109,7 @@ class Numerics:
     chi: float = 0.25  # dt = chi dx^2 / alpha (seed eq. 4)
     surface_scheme: str = "PSE"  # wall and laser-surface rows (the seed's choice)
     volumes: str = "cell"  # "cell": face particles carry the part of their cell in the box
+    walls: str = "mirror"  # box faces reflect for BSH/PSE rows; "one_sided": they do not
     cond_limit: float = DEFAULT_COND_LIMIT
     accept_unstable: bool = False  # run even if chi is above the stability limit
 
@@ -118,6 +122,13 @@ class Numerics:
         checks.choice(s, "kernel", self.kernel, tuple(KERNELS))
         checks.choice(s, "integrator", str(self.integrator).lower(), tuple(INTEGRATORS))
         checks.choice(s, "volumes", self.volumes, VOLUMES)
+        checks.choice(s, "walls", self.walls, WALLS)
+        if self.walls == "mirror" and self.volumes != "cell":
+            raise ValueError(
+                f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "
+                f"carries half its cell, its image the other half), got {self.volumes!r}; "
+                f"use walls = 'one_sided' with volumes = {self.volumes!r}"
+            )
         checks.positive(s, self, "h_over_dx", "chi", "cond_limit")
 
 
@@ -240,6 +251,7 @@ class Simulation:
             p.positions, p.volume, neighbors, num.scheme, num.kernel, h, dx,
             cond_limit=num.cond_limit, surface_rows=labels.is_surface(self.label[:n]),
             surface_scheme=num.surface_scheme,
+            mirror=(lattice.lo, lattice.hi) if num.walls == "mirror" else None,
         )
         del neighbors
         t_weights = _time.perf_counter()
@@ -596,13 +608,11 @@ def check_output_dir(path: str) -> str | None:
         parent = parent.parent
     if not parent.is_dir():
         return f"output.dir = {path!r} cannot be created: {str(parent)!r} is not a directory"
-    if not os.access(parent, os.W_OK | os.X_OK) or _read_only(parent):
-        return f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable"
+    try:  # the only reliable test, also for root: write a probe file and remove it
+        fd, probe = tempfile.mkstemp(prefix=".psph-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return (f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable "
+                f"({exc.strerror})")
     return None
-
-
-def _read_only(path) -> bool:
-    try:
-        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
-    except OSError:
-        return True

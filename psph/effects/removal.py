@@ -38,6 +38,20 @@ class Removal:
         self.molten = np.zeros(sim.particles.n_local, dtype=np.uint8)
         self.nearest = params.candidates == "nearest"
 
+    def _rows_to_check(self, gone):
+        """Owned rows that may see a molten particle: the neighbours of the owned molten
+        ones (neighbour lists are symmetric), plus the rows a peer's ghosts can reach
+        (the halo's send lists) when that peer has molten particles."""
+        sim = self.sim
+        op = sim.operator
+        n = sim.particles.n_owned
+        rows = [labels.neighbours_of(op.ptr, op.end, op.col, gone, n)]
+        halo = sim.halo
+        for peer in halo.peers:
+            if self.molten[halo.recv_slice[peer]].any():
+                rows.append(halo.send_index[peer])
+        return np.unique(np.concatenate(rows)) if len(rows) > 1 else rows[0]
+
     def after_step(self, field, t) -> int:
         """Apply the four steps at time ``t`` (end of the step); return the global
         number of particles removed."""
@@ -57,8 +71,8 @@ class Removal:
         sim.halo.update(molten)
         op = sim.operator
         affected = np.zeros(n, dtype=np.bool_)
-        labels.mark_candidates(op.ptr, op.end, op.col, molten, label, sim.ijk, self.nearest,
-                               affected)
+        labels.mark_candidates(op.ptr, op.end, op.col, self._rows_to_check(gone), molten,
+                               label, sim.ijk, self.nearest, affected)
         label[gone] = labels.REMOVED
         sim.removed_time[gone] = t
         sim.removed_temperature[gone] = field[gone]

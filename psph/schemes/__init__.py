@@ -18,6 +18,8 @@ FMFS     :mod:`psph.schemes.fmfs`             second order       no
 
 from __future__ import annotations
 
+import numpy as np
+
 from psph.schemes import bsh, cspm, fmfs, pse, rkpm
 
 SCHEMES = ("BSH", "PSE", "RKPM", "CSPM", "ICSPM", "FMFS")
@@ -35,16 +37,24 @@ def scheme_name(name: str) -> str:
     return canonical
 
 
-def assemble_weights(scheme, pos, vol, ptr, col, rows, h, kernel, pse_scale, w, cond):
+NO_MIRROR = (np.zeros(3), np.zeros(3))
+
+
+def assemble_weights(scheme, pos, vol, ptr, col, rows, h, kernel, pse_scale, w, cond,
+                     mirror=None):
     """Fill ``w`` (aligned with ``col``) and ``cond`` for the given rows of ``scheme``.
 
     ``cond`` gets the condition number of the row's correction matrices (1 for BSH and
-    PSE, ``inf`` where a matrix is singular).
+    PSE, ``inf`` where a matrix is singular). ``mirror = (lo, hi)`` makes the faces of
+    that box reflect for BSH and PSE rows (see :func:`psph.schemes.pse.assemble`); the
+    corrected schemes never use images.
     """
+    use = mirror is not None
+    lo, hi = (np.asarray(m, dtype=np.float64) for m in (mirror if use else NO_MIRROR))
     if scheme == "BSH":
-        bsh.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond)
+        bsh.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, use, lo, hi)
     elif scheme == "PSE":
-        pse.assemble(pos, vol, ptr, col, rows, h, pse_scale, w, cond)
+        pse.assemble(pos, vol, ptr, col, rows, h, pse_scale, w, cond, use, lo, hi)
     elif scheme == "RKPM":
         rkpm.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond)
     elif scheme in ("CSPM", "ICSPM"):

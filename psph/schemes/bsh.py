@@ -7,17 +7,27 @@ particles is antisymmetric and the scheme conserves energy exactly.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
-from psph.schemes._pairs import pair
+from psph import kernels
+from psph.schemes._pairs import mirror_distances, near_faces, pair
 
 
 @njit(cache=True)
-def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
+def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
+    """BSH weights; with ``mirror`` the box faces reflect, as in :func:`psph.schemes.pse.assemble`."""
+    radius = 2.0 * h
+    near = np.zeros((3, 2), dtype=np.bool_)
+    images = np.empty(26)
     for n in range(rows.shape[0]):
         i = rows[n]
+        use = mirror and near_faces(pos, i, lo, hi, radius, near)
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
             _, _, dwr, _ = pair(pos, i, j, h, kernel)
+            if use:
+                for m in range(mirror_distances(pos, i, j, lo, hi, near, radius * radius, images)):
+                    dwr += kernels.dw_over_r(images[m], h, kernel)
             w[k] = -2.0 * vol[j] * dwr
         cond[i] = 1.0

@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
+from psph.schemes._pairs import mirror_distances, near_faces
+
 
 def eta(r, h, radius):
     """The second-order PSE kernel of seed eq. (10), shifted to vanish at ``radius``."""
@@ -47,17 +49,33 @@ def lattice_normalisation(h: float, dx: float, radius: float) -> float:
 
 
 @njit(cache=True)
-def assemble(pos, vol, ptr, col, rows, h, scale, w, cond):
-    """PSE weights over neighbour lists of radius ``2h``; ``scale`` is the constant ``c``."""
+def assemble(pos, vol, ptr, col, rows, h, scale, w, cond, mirror, lo, hi):
+    """PSE weights over neighbour lists of radius ``2h``; ``scale`` is the constant ``c``.
+
+    With ``mirror``, the box ``[lo, hi]`` reflects: each neighbour also counts through
+    its mirror images in the faces near the row (:func:`mirror_distances`), as if the
+    field were extended evenly across every face. That is an insulated (zero-flux)
+    face, reproduced to the order of the interior scheme, and the weights stay
+    symmetric (``V_i w_ij = V_j w_ji``), so energy is still conserved. It needs the
+    cell volumes (a face particle carries half its cell: the other half is its image).
+    """
     pref = scale * 4.0 / (math.pi**1.5 * h**5)
     inv_h2 = 1.0 / (h * h)
     floor = math.exp(-4.0)
+    radius = 2.0 * h
+    near = np.zeros((3, 2), dtype=np.bool_)
+    images = np.empty(26)
     for n in range(rows.shape[0]):
         i = rows[n]
+        use = mirror and near_faces(pos, i, lo, hi, radius, near)
         for k in range(ptr[i], ptr[i + 1]):
             j = col[k]
             dx = pos[i, 0] - pos[j, 0]
             dy = pos[i, 1] - pos[j, 1]
             dz = pos[i, 2] - pos[j, 2]
-            w[k] = pref * vol[j] * (math.exp(-(dx * dx + dy * dy + dz * dz) * inv_h2) - floor)
+            e = math.exp(-(dx * dx + dy * dy + dz * dz) * inv_h2) - floor
+            if use:
+                for m in range(mirror_distances(pos, i, j, lo, hi, near, radius * radius, images)):
+                    e += math.exp(-images[m] * images[m] * inv_h2) - floor
+            w[k] = pref * vol[j] * e
         cond[i] = 1.0
