@@ -66,3 +66,16 @@ def test_halo_update_copies_the_owners_values(comm):
     field[: particles.n_owned] = np.sin(particles.gid[: particles.n_owned])
     halo.update(field)
     assert comm.all(np.array_equal(field, np.sin(particles.gid)))
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_laser_case_with_the_beam_on_a_rank_cut_matches_one_rank(comm, axis):
+    import psph
+    from psph.cases.compare import beam_on_cut, compare_with_one_rank
+
+    config = psph.load("laser_27k", [f"parallel.slab_axis={axis}"]).config
+    report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
+    assert report["removed"] > 100
+    assert report["same_gid"] and report["same_labels"] and report["same_removal_times"]
+    assert report["same_label_counts_every_step"]
+    assert report["max_relative_temperature_difference"] <= 1e-12

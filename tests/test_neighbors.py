@@ -59,3 +59,28 @@ def test_gid_fixes_the_column_order():
     nl = build_neighbor_list(pos[perm], len(pos), 0.25, gid[perm])
     for i in range(len(pos)):
         assert np.all(np.diff(gid[perm][nl.row(i)]) > 0)
+
+
+def test_pairs_at_the_support_radius_do_not_depend_on_the_cell_origin():
+    """A lattice pair at exactly r = 3 dx = 2h sits on the cut-off; rounding decides
+    whether r < 2h, but it must decide the same way whatever the cell grid's origin
+    (i.e. whatever slab of the lattice a rank holds). This once failed: the pair landed
+    two cells apart for some origins and was silently missed."""
+    from psph.lattice import Lattice
+
+    lattice = Lattice((0.0, 0.0, 0.0), (100e-6, 200e-6, 150e-6), 5e-6)
+    positions, gid, _ = lattice.generate()
+    radius = 2 * 1.5 * 5e-6
+    full = build_neighbor_list(positions, len(positions), radius, gid)
+    for first_plane in (3, 10, 17):
+        keep = lattice.indices(gid)[:, 1] >= first_plane
+        sub = build_neighbor_list(positions[keep], int(keep.sum()), radius, gid[keep])
+        # rows whose support stays above the cut have the same neighbours (and the
+        # columns are sorted by gid, so equal counts and equal gid sums mean equal sets)
+        inner = lattice.indices(gid[keep])[:, 1] >= first_plane + 3
+        count_sub = np.diff(sub.ptr)[inner]
+        count_full = np.diff(full.ptr)[keep][inner]
+        np.testing.assert_array_equal(count_sub, count_full)
+        sums_sub = np.add.reduceat(gid[keep][sub.col], sub.ptr[:-1])[inner]
+        sums_full = np.add.reduceat(gid[full.col], full.ptr[:-1])[keep][inner]
+        np.testing.assert_array_equal(sums_sub, sums_full)

@@ -1,0 +1,55 @@
+"""Rank-count invariance of a sheet run: the same scene on all ranks and on one."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from psph.cases import sheet
+from psph.parallel.decomposition import SlabDecomposition
+
+
+def beam_on_cut(config: sheet.Sheet, ranks: int) -> sheet.Sheet:
+    """``config`` with the beam axis moved onto the first cut between rank 0 and 1."""
+    axis = config.parallel.slab_axis
+    lattice = config.domain.lattice()
+    cut = SlabDecomposition.for_lattice(lattice, ranks, axis).lower[1]
+    centre = 0.5 * (lattice.lo[axis] + lattice.hi[axis])
+    key = "offset_x" if axis == 0 else "offset_y"
+    laser = replace(config.effects.laser, **{key: float(cut - centre)})
+    return replace(config, effects=replace(config.effects, laser=laser))
+
+
+def compare_with_one_rank(config: sheet.Sheet, comm) -> dict:
+    """Run ``config`` on ``comm`` and on its rank 0 alone; every rank gets the report.
+
+    The report has the largest temperature difference relative to the largest
+    temperature, and whether labels, removal times and the diagnostics series agree
+    exactly.
+    """
+    config = replace(config, output=replace(config.output, dir=""))
+    many = sheet.run(config, comm, keep_fields=True)
+    alone = comm.split(0 if comm.rank == 0 else 1)
+    solo = sheet.run(config, alone, keep_fields=True) if comm.rank == 0 else None
+    report = None
+    if comm.is_root:
+        a, b = many["fields"], solo["fields"]
+        scale = np.abs(b["temperature"]).max()
+        series_same = len(many["series"]) == len(solo["series"]) and all(
+            ra[k] == rb[k] for ra, rb in zip(many["series"], solo["series"])
+            for k in ("n_interior", "n_wall", "n_surface", "n_removed", "full_penetration")
+        )
+        report = {
+            "ranks": comm.size,
+            "particles": int(a["gid"].size),
+            "removed": int(np.count_nonzero(b["label"] == 3)),
+            "same_gid": bool(np.array_equal(a["gid"], b["gid"])),
+            "same_labels": bool(np.array_equal(a["label"], b["label"])),
+            "same_removal_times": bool(np.array_equal(a["removed_time"], b["removed_time"],
+                                                      equal_nan=True)),
+            "same_label_counts_every_step": bool(series_same),
+            "max_relative_temperature_difference":
+                float(np.abs(a["temperature"] - b["temperature"]).max() / scale),
+        }
+    return comm.bcast(report)
