@@ -24,6 +24,7 @@ from numba import njit
 
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.schemes import CORRECTED, assemble_weights, pse, scheme_name
+from psph.schemes.stability import pse_blend
 
 DEFAULT_COND_LIMIT = 1e8
 """Largest accepted 1-norm condition number of a correction matrix."""
@@ -48,7 +49,8 @@ class LaplacianOperator:
     surface: np.ndarray  # bool per owned row: assembled with surface_scheme
     surface_scheme: str = FALLBACK_SCHEME
     cond_limit: float = DEFAULT_COND_LIMIT
-    mirror: tuple | None = None  # (lo, hi): box faces that reflect for BSH/PSE rows
+    mirror: tuple | None = None  # (lo, hi): box faces that reflect
+    pse_blend: float = 0.0  # fraction of PSE blended into interior rows (stability)
 
     @property
     def n_rows(self) -> int:
@@ -116,6 +118,8 @@ class LaplacianOperator:
                 continue
             assemble_weights(scheme, positions, volume, ptr, col, chosen, self.h, kid,
                              pse_scale, w, self.cond, self.mirror)
+            if scheme == self.scheme and self.pse_blend > 0.0:
+                _blend_pse(self, positions, volume, ptr, col, chosen, w, kid, pse_scale)
             if scheme in CORRECTED:
                 bad = chosen[~(self.cond[chosen] <= self.cond_limit)]
                 if bad.size:
@@ -155,6 +159,7 @@ def assemble_operator(
     surface_rows=None,
     surface_scheme=FALLBACK_SCHEME,
     mirror=None,
+    stabilise=False,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -176,6 +181,9 @@ def assemble_operator(
     mirror:
         ``(lo, hi)`` of a box whose faces reflect for the BSH and PSE rows (insulated
         faces by mirror images; needs cell volumes), or None.
+    stabilise:
+        Blend PSE into the interior rows of a scheme whose lattice stencil has growing
+        modes (:func:`psph.schemes.stability.pse_blend`; 0 for all other schemes).
     """
     scheme = scheme_name(scheme)
     kid = kernel_id(kernel)
@@ -198,9 +206,27 @@ def assemble_operator(
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
         fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
         surface_scheme=surface_scheme, cond_limit=float(cond_limit), mirror=mirror,
+        pse_blend=pse_blend(scheme, kernel, float(h) / float(dx)) if stabilise else 0.0,
     )
     op._assemble(positions, volume, ptr, col, rows, op.val)
     return op
+
+
+def _blend_pse(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
+    """``w = (1 - theta) w + theta w_PSE`` on ``rows`` (see :mod:`psph.schemes.stability`)."""
+    theta = op.pse_blend
+    w_pse = np.zeros_like(w)
+    assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, rows, op.h, kid, pse_scale,
+                     w_pse, np.empty(op.n_rows), op.mirror)
+    used = np.zeros(w.shape[0], dtype=np.bool_)
+    used[_slots(ptr, rows)] = True
+    w[used] = (1.0 - theta) * w[used] + theta * w_pse[used]
+
+
+def _slots(ptr, rows):
+    lengths = ptr[rows + 1] - ptr[rows]
+    starts = np.repeat(ptr[rows], lengths)
+    return starts + np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
 
 
 def _compact(ptr, col, active_rows):

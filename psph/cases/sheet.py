@@ -43,6 +43,7 @@ from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
 
 WALLS = ("mirror", "one_sided")
+TRUNCATED_ROWS = ("surface_scheme", "scheme")
 
 
 class SetupError(ValueError):
@@ -109,7 +110,9 @@ class Numerics:
     chi: float = 0.25  # dt = chi dx^2 / alpha (seed eq. 4)
     surface_scheme: str = "PSE"  # wall and laser-surface rows (the seed's choice)
     volumes: str = "cell"  # "cell": face particles carry the part of their cell in the box
-    walls: str = "mirror"  # box faces reflect for BSH/PSE rows; "one_sided": they do not
+    walls: str = "mirror"  # box faces reflect (mirror images); "one_sided": they do not
+    truncated_rows: str = "surface_scheme"  # rows that lose a neighbour to removal: or "scheme"
+    stabilise: bool = True  # blend PSE into schemes whose lattice stencil has growing modes
     cond_limit: float = DEFAULT_COND_LIMIT
     accept_unstable: bool = False  # run even if chi is above the stability limit
 
@@ -123,6 +126,7 @@ class Numerics:
         checks.choice(s, "integrator", str(self.integrator).lower(), tuple(INTEGRATORS))
         checks.choice(s, "volumes", self.volumes, VOLUMES)
         checks.choice(s, "walls", self.walls, WALLS)
+        checks.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
         if self.walls == "mirror" and self.volumes != "cell":
             raise ValueError(
                 f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "
@@ -252,6 +256,7 @@ class Simulation:
             cond_limit=num.cond_limit, surface_rows=labels.is_surface(self.label[:n]),
             surface_scheme=num.surface_scheme,
             mirror=(lattice.lo, lattice.hi) if num.walls == "mirror" else None,
+            stabilise=num.stabilise,
         )
         del neighbors
         t_weights = _time.perf_counter()
@@ -439,8 +444,8 @@ class Simulation:
         return (
             f"watchdog: step {self.step_index} (t = {self.t:.6g} s): particle gid "
             f"{int(p.gid[i])} at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) m, label "
-            f"{labels.NAMES[int(self.label[i])]}, has T = {self.field[i]!r} K (it was "
-            f"{self.previous[i]!r} K; bounds [{wd.min_temperature}, {wd.max_temperature}] K); "
+            f"{labels.NAMES[int(self.label[i])]}, has T = {float(self.field[i]):.6g} K (it was "
+            f"{float(self.previous[i]):.6g} K; bounds [{wd.min_temperature}, {wd.max_temperature}] K); "
             f"rates at the start of the step: {rates}"
         )
 

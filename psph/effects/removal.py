@@ -37,6 +37,10 @@ class Removal:
         self.sim = sim
         self.molten = np.zeros(sim.particles.n_local, dtype=np.uint8)
         self.nearest = params.candidates == "nearest"
+        # rows whose support lost a particle: assembled with the surface scheme (stable
+        # PSE by default) instead of the interior scheme, see numerics.truncated_rows
+        self.truncated = np.zeros(sim.particles.n_owned, dtype=np.bool_)
+        self.truncate_to_surface = sim.config.numerics.truncated_rows == "surface_scheme"
 
     def _rows_to_check(self, gone):
         """Owned rows that may see a molten particle: the neighbours of the owned molten
@@ -79,6 +83,8 @@ class Removal:
         sim.halo.update(label)
         alive = label != labels.REMOVED
         rows = np.flatnonzero(affected | melt)
+        if self.truncate_to_surface:
+            self.truncated |= affected
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
-                        labels.is_surface(label[:n]))
+                        labels.is_surface(label[:n]) | self.truncated)
         return int(count)

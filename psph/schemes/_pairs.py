@@ -48,13 +48,13 @@ def near_faces(pos, i, lo, hi, radius, near):
 
 
 @njit(cache=True, inline="always")
-def mirror_distances(pos, i, j, lo, hi, near, r2max, out):
-    """Distances from ``i`` to the mirror images of ``j`` in the box faces near ``i``.
+def mirror_vectors(pos, i, j, lo, hi, near, r2max, out):
+    """``x_i - S x_j`` for the mirror images ``S x_j`` of ``j`` in the box faces near ``i``.
 
-    Images are ``S x_j`` for every combination ``S`` of reflections in the near faces
-    (one per axis at most; the identity is left out); only those closer than
-    ``sqrt(r2max)`` are written to ``out``. Returns their number. The distance
-    ``|x_i - S x_j| = |S x_i - x_j|`` is symmetric in ``i`` and ``j``.
+    ``S`` runs over every combination of reflections in the near faces (one per axis
+    at most; the identity is left out); only images closer than ``sqrt(r2max)`` are
+    written to ``out`` (rows of 3). Returns their number. ``|x_i - S x_j|`` is symmetric
+    in ``i`` and ``j``; with ``j = i`` these are the images of ``i`` itself.
     """
     d = np.empty((3, 3))
     count = np.zeros(3, dtype=np.int64)
@@ -75,6 +75,59 @@ def mirror_distances(pos, i, j, lo, hi, near, r2max, out):
                     continue
                 r2 = d[0, p] * d[0, p] + d[1, q] * d[1, q] + d[2, s] * d[2, s]
                 if r2 < r2max:
-                    out[n] = np.sqrt(r2)
+                    out[n, 0] = d[0, p]
+                    out[n, 1] = d[1, q]
+                    out[n, 2] = d[2, s]
                     n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def pair_x(disp, q, h, kernel):
+    """``(x, r, dW/dr / r, d2W/dr2)`` for the point displacement ``disp[q] = x_i - x_q``."""
+    x = (disp[q, 0], disp[q, 1], disp[q, 2])
+    r = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    return x, r, kernels.dw_over_r(r, h, kernel), kernels.d2w(r, h, kernel)
+
+
+def point_buffers(ptr, rows):
+    """Buffers for :func:`row_points`: room for every neighbour and its images."""
+    longest = int(np.max(ptr[1:][rows] - ptr[:-1][rows])) if len(rows) else 0
+    size = 8 * (longest + 1)
+    return np.empty((size, 3)), np.empty(size), np.empty(size, dtype=np.int64)
+
+
+@njit(cache=True)
+def row_points(pos, vol, i, ptr, col, mirror, lo, hi, radius, disp, pvol, slot):
+    """The points of row ``i``: each neighbour ``j`` (``slot`` = its position ``k`` in
+    ``col``) and, with ``mirror``, its images in the box faces near ``i`` (same slot: an
+    image carries ``T_j``), plus the images of ``i`` itself (slot -1: they carry
+    ``T_i`` and so give no weight, but they do enter the moment matrices).
+    Fills ``disp`` (``x_i - x_point``) and ``pvol``; returns the number of points."""
+    near = np.zeros((3, 2), dtype=np.bool_)
+    use = mirror and near_faces(pos, i, lo, hi, radius, near)
+    images = np.empty((26, 3))
+    r2max = radius * radius
+    n = 0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = col[k]
+        for a in range(3):
+            disp[n, a] = pos[i, a] - pos[j, a]
+        pvol[n] = vol[j]
+        slot[n] = k
+        n += 1
+        if use:
+            for m in range(mirror_vectors(pos, i, j, lo, hi, near, r2max, images)):
+                for a in range(3):
+                    disp[n, a] = images[m, a]
+                pvol[n] = vol[j]
+                slot[n] = k
+                n += 1
+    if use:
+        for m in range(mirror_vectors(pos, i, i, lo, hi, near, r2max, images)):
+            for a in range(3):
+                disp[n, a] = images[m, a]
+            pvol[n] = vol[i]
+            slot[n] = -1
+            n += 1
     return n

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from psph import kernels
-from psph.schemes._pairs import mirror_distances, near_faces, pair
+from psph.schemes._pairs import mirror_vectors, near_faces, pair
 
 
 @njit(cache=True)
@@ -19,7 +19,7 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
     """BSH weights; with ``mirror`` the box faces reflect, as in :func:`psph.schemes.pse.assemble`."""
     radius = 2.0 * h
     near = np.zeros((3, 2), dtype=np.bool_)
-    images = np.empty(26)
+    images = np.empty((26, 3))
     for n in range(rows.shape[0]):
         i = rows[n]
         use = mirror and near_faces(pos, i, lo, hi, radius, near)
@@ -27,7 +27,8 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
             j = col[k]
             _, _, dwr, _ = pair(pos, i, j, h, kernel)
             if use:
-                for m in range(mirror_distances(pos, i, j, lo, hi, near, radius * radius, images)):
-                    dwr += kernels.dw_over_r(images[m], h, kernel)
+                for m in range(mirror_vectors(pos, i, j, lo, hi, near, radius * radius, images)):
+                    r = np.sqrt(images[m, 0] ** 2 + images[m, 1] ** 2 + images[m, 2] ** 2)
+                    dwr += kernels.dw_over_r(r, h, kernel)
             w[k] = -2.0 * vol[j] * dwr
         cond[i] = 1.0

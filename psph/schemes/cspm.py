@@ -32,12 +32,27 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from psph.schemes._pairs import TRACE, VOIGT_A, VOIGT_B, hessian_voigt, pair
+from psph.schemes._pairs import (
+    TRACE,
+    VOIGT_A,
+    VOIGT_B,
+    hessian_voigt,
+    pair_x,
+    point_buffers,
+    row_points,
+)
 from psph.smalllinalg import invert, matmul, tmatvec
 
 
+def assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond, mirror, lo, hi):
+    """CSPM/ICSPM weights; with ``mirror`` the points include the box-face images."""
+    _assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond, mirror, lo, hi,
+              *point_buffers(ptr, rows))
+
+
 @njit(cache=True)
-def assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond):
+def _assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond, mirror, lo, hi, disp,
+              pvol, slot):
     for n in range(rows.shape[0]):
         i = rows[n]
         K = np.zeros((3, 3))
@@ -46,10 +61,10 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond):
         G = np.zeros((3, 6))
         hess = np.empty(6)
         cv = np.empty(6)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            x, r, dwr, d2w_ = pair(pos, i, j, h, kernel)  # x = x_ij = -x_ji
-            V = vol[j]
+        npts = row_points(pos, vol, i, ptr, col, mirror, lo, hi, 2.0 * h, disp, pvol, slot)
+        for pt in range(npts):
+            x, r, dwr, d2w_ = pair_x(disp, pt, h, kernel)  # x = x_ij = -x_ji
+            V = pvol[pt]
             hessian_voigt(x, r, dwr, d2w_, hess)
             for q in range(6):
                 c = VOIGT_A[q]
@@ -83,12 +98,16 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond):
         lam = tmatvec(Binv, TRACE)
         nu = tmatvec(Kinv, tmatvec(R, lam))
         for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            x, r, dwr, d2w_ = pair(pos, i, j, h, kernel)
+            w[k] = 0.0
+        for pt in range(npts):
+            k = slot[pt]
+            if k < 0:
+                continue
+            x, r, dwr, d2w_ = pair_x(disp, pt, h, kernel)
             hessian_voigt(x, r, dwr, d2w_, hess)
             s = 0.0
             for p in range(6):
                 s += lam[p] * hess[p]
             for a in range(3):
                 s -= nu[a] * dwr * x[a]
-            w[k] = vol[j] * s
+            w[k] += pvol[pt] * s

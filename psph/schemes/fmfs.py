@@ -31,14 +31,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from psph.schemes._pairs import TRACE, VOIGT_A, VOIGT_B, pair
+from psph.schemes._pairs import TRACE, VOIGT_A, VOIGT_B, pair_x, point_buffers, row_points
 from psph.smalllinalg import invert, matmul, tmatvec
 
 _MULT = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
 
 
+def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
+    """FMFS weights; with ``mirror`` the points include the images in the box faces."""
+    _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi,
+              *point_buffers(ptr, rows))
+
+
 @njit(cache=True)
-def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
+def _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi, disp, pvol, slot):
     for n in range(rows.shape[0]):
         i = rows[n]
         K = np.zeros((3, 3))
@@ -46,10 +52,10 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
         A = np.zeros((6, 3))
         C = np.zeros((3, 6))
         ee = np.empty(6)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            x, r, dwr, _ = pair(pos, i, j, h, kernel)
-            V = vol[j]
+        npts = row_points(pos, vol, i, ptr, col, mirror, lo, hi, 2.0 * h, disp, pvol, slot)
+        for pt in range(npts):
+            x, r, dwr, _ = pair_x(disp, pt, h, kernel)
+            V = pvol[pt]
             wp = dwr * r  # W'
             inv_r = 1.0 / r
             e0 = x[0] * inv_r
@@ -92,19 +98,23 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
             G[VOIGT_B[p], VOIGT_A[p]] = g[p]
         rho = np.zeros(3)
         for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            x, r, dwr, _ = pair(pos, i, j, h, kernel)
+            w[k] = 0.0
+        for pt in range(npts):
+            x, r, dwr, _ = pair_x(disp, pt, h, kernel)
             # beta = W' e^T G e = (W'/r) x^T G x / r
             xgx = 0.0
             for a in range(3):
                 for b in range(3):
                     xgx += x[a] * G[a, b] * x[b]
             beta = dwr * xgx / r
-            w[k] = -2.0 * vol[j] * beta / r
+            if slot[pt] >= 0:
+                w[slot[pt]] -= 2.0 * pvol[pt] * beta / r
             for a in range(3):
-                rho[a] += 2.0 * vol[j] * beta * x[a] / r
+                rho[a] += 2.0 * pvol[pt] * beta * x[a] / r
         nu = tmatvec(Kinv, rho)
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            x, r, dwr, _ = pair(pos, i, j, h, kernel)
-            w[k] -= vol[j] * dwr * (nu[0] * x[0] + nu[1] * x[1] + nu[2] * x[2])
+        for pt in range(npts):
+            k = slot[pt]
+            if k < 0:
+                continue
+            x, r, dwr, _ = pair_x(disp, pt, h, kernel)
+            w[k] -= pvol[pt] * dwr * (nu[0] * x[0] + nu[1] * x[1] + nu[2] * x[2])

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from psph.schemes._pairs import mirror_distances, near_faces
+from psph.schemes._pairs import mirror_vectors, near_faces
 
 
 def eta(r, h, radius):
@@ -53,7 +53,7 @@ def assemble(pos, vol, ptr, col, rows, h, scale, w, cond, mirror, lo, hi):
     """PSE weights over neighbour lists of radius ``2h``; ``scale`` is the constant ``c``.
 
     With ``mirror``, the box ``[lo, hi]`` reflects: each neighbour also counts through
-    its mirror images in the faces near the row (:func:`mirror_distances`), as if the
+    its mirror images in the faces near the row (:func:`psph.schemes._pairs.mirror_vectors`), as if the
     field were extended evenly across every face. That is an insulated (zero-flux)
     face, reproduced to the order of the interior scheme, and the weights stay
     symmetric (``V_i w_ij = V_j w_ji``), so energy is still conserved. It needs the
@@ -64,7 +64,7 @@ def assemble(pos, vol, ptr, col, rows, h, scale, w, cond, mirror, lo, hi):
     floor = math.exp(-4.0)
     radius = 2.0 * h
     near = np.zeros((3, 2), dtype=np.bool_)
-    images = np.empty(26)
+    images = np.empty((26, 3))
     for n in range(rows.shape[0]):
         i = rows[n]
         use = mirror and near_faces(pos, i, lo, hi, radius, near)
@@ -75,7 +75,8 @@ def assemble(pos, vol, ptr, col, rows, h, scale, w, cond, mirror, lo, hi):
             dz = pos[i, 2] - pos[j, 2]
             e = math.exp(-(dx * dx + dy * dy + dz * dz) * inv_h2) - floor
             if use:
-                for m in range(mirror_distances(pos, i, j, lo, hi, near, radius * radius, images)):
-                    e += math.exp(-images[m] * images[m] * inv_h2) - floor
+                for m in range(mirror_vectors(pos, i, j, lo, hi, near, radius * radius, images)):
+                    r2 = images[m, 0] ** 2 + images[m, 1] ** 2 + images[m, 2] ** 2
+                    e += math.exp(-r2 * inv_h2) - floor
             w[k] = pref * vol[j] * e
         cond[i] = 1.0

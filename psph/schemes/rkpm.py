@@ -22,12 +22,18 @@ import numpy as np
 from numba import njit
 
 from psph import kernels
-from psph.schemes._pairs import pair
+from psph.schemes._pairs import pair_x, point_buffers, row_points
 from psph.smalllinalg import invert
 
 
+def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
+    """RKPM weights; with ``mirror`` the points include the images in the box faces."""
+    _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi,
+              *point_buffers(ptr, rows))
+
+
 @njit(cache=True)
-def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
+def _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi, disp, pvol, slot):
     inv_h = 1.0 / h
     w0 = kernels.w(0.0, h, kernel)
     lap_w0 = 3.0 * kernels.d2w(0.0, h, kernel)
@@ -46,10 +52,10 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
             dM[a, a + 1, 0] += Vi * w0 * inv_h
             dM[a, 0, a + 1] += Vi * w0 * inv_h
             LM[a + 1, a + 1] += 2.0 * Vi * w0 * inv_h * inv_h
-        for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            y, r, dwr, d2w_ = pair(pos, i, j, h, kernel)
-            V = vol[j]
+        npts = row_points(pos, vol, i, ptr, col, mirror, lo, hi, 2.0 * h, disp, pvol, slot)
+        for pt in range(npts):
+            y, r, dwr, d2w_ = pair_x(disp, pt, h, kernel)
+            V = pvol[pt]
             W = kernels.w(r, h, kernel)
             lap_w = d2w_ + 2.0 * dwr
             p[0] = 1.0
@@ -95,8 +101,12 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
             for t in range(4):
                 LC[s] -= Minv[s, t] * rhs[t]
         for k in range(ptr[i], ptr[i + 1]):
-            j = col[k]
-            y, r, dwr, d2w_ = pair(pos, i, j, h, kernel)
+            w[k] = 0.0
+        for pt in range(npts):
+            k = slot[pt]
+            if k < 0:
+                continue
+            y, r, dwr, d2w_ = pair_x(disp, pt, h, kernel)
             W = kernels.w(r, h, kernel)
             lap_w = d2w_ + 2.0 * dwr
             p[0] = 1.0
@@ -115,4 +125,4 @@ def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond):
                     dca_p += dC[a, s] * p[s]
                 total += 2.0 * (dC[a, a + 1] * W * inv_h + dca_p * grad_a)
                 total += 2.0 * C[a + 1] * grad_a * inv_h
-            w[k] = vol[j] * total
+            w[k] += pvol[pt] * total
