@@ -176,11 +176,11 @@ class LabelGrid:
     def __init__(self, ijk):
         self.origin = ijk.min(axis=0).astype(np.int32)
         shape = tuple(int(v) for v in ijk.max(axis=0) - self.origin + 1)
-        self.index = tuple((ijk - self.origin).T)
+        self.flat = np.ravel_multi_index(tuple((ijk - self.origin).T), shape)
         self.grid = np.full(shape, -1, dtype=np.int8)
 
     def update(self, label) -> np.ndarray:
-        self.grid[self.index] = label
+        self.grid.reshape(-1)[self.flat] = label
         return self.grid
 
 

@@ -9,60 +9,30 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from scipy.special import erf, erfc
 
-import psph
 from psph import effects, labels
-from psph.cases import sheet
+from psph.cases import sheet, verification
+from psph.cases.verification import config, only
 from psph.parallel import world
 
 SELF = world().split(world().rank)  # each rank runs these serial tests on its own
 
 
-def config(name="laser_27k", *overrides, **sections):
-    cfg = psph.load(name, ['output.dir=""', *overrides]).config
-    return replace(cfg, **sections) if sections else cfg
-
-
-def only(cfg, **named):
-    """``cfg`` with exactly the effects in ``named`` (name -> params or True for the
-    scene's own parameters)."""
-    chosen = {}
-    for name, params in named.items():
-        chosen[name] = getattr(cfg.effects, name) if params is True else params
-        if chosen[name] is None:
-            chosen[name] = effects.parameter_classes()[name]()
-    return replace(cfg, effects=sheet.Effects(**chosen))
-
-
 # --- flat plate (validation.md section 3) ---------------------------------------------
-def ierfc_solution(depth, t, q, material):
-    k, alpha, t0 = material.conductivity, material.diffusivity, material.initial_temperature
-    x = depth / (2.0 * math.sqrt(alpha * t))
-    ierfc = np.exp(-x * x) / math.sqrt(math.pi) - x * erfc(x)
-    return t0 + 2.0 * q / k * math.sqrt(alpha * t) * ierfc
-
-
-def flat_plate_error(dx):
-    cfg = config("flat_plate", f"domain.dx={dx}")
-    result = sheet.run(cfg, SELF, keep_fields=True)
-    f, s = result["fields"], result["summary"]
-    q = cfg.effects.laser.peak_intensity
-    exact = ierfc_solution(cfg.domain.lz - f["position"][:, 2], s["t_end"], q, cfg.material)
-    rise = exact.max() - cfg.material.initial_temperature
-    e = (f["temperature"] - exact) / rise
-    area = cfg.domain.lx * cfg.domain.ly
-    return math.sqrt(np.mean(e * e)), np.abs(e).max(), s, q * area * s["t_end"]
-
-
 def test_flat_plate_matches_erfc_and_converges():
-    coarse_l2, coarse_max, _, _ = flat_plate_error(5e-6)
-    fine_l2, fine_max, s, energy_in = flat_plate_error(2.5e-6)
-    assert fine_l2 < 0.6 * coarse_l2 and fine_max < 0.7 * coarse_max
-    assert fine_l2 < 6e-3 and fine_max < 4e-2  # of the surface temperature rise
+    coarse = verification.flat_plate(SELF, 5e-6)
+    fine = verification.flat_plate(SELF, 2.5e-6)
+    assert fine["l2"] < 0.6 * coarse["l2"] and fine["max"] < 0.7 * coarse["max"]
+    assert fine["l2"] < 6e-3 and fine["max"] < 4e-2  # of the surface temperature rise
     # stored energy = q * area * t (no removal, no losses)
-    assert s["energy"]["stored"] == pytest.approx(energy_in, rel=1e-10)
-    assert s["energy"]["absorbed"] == pytest.approx(energy_in, rel=1e-12)
+    assert fine["energy_error"] < 1e-10 and fine["absorbed_error"] < 1e-12
+
+
+def test_flat_plate_converges_faster_with_mirror_walls():
+    mirror = verification.flat_plate(SELF, 2.5e-6)
+    seed_like = verification.flat_plate(SELF, 2.5e-6, "numerics.walls=one_sided",
+                                        "numerics.volumes=full")
+    assert mirror["max"] < 0.2 * seed_like["max"]
 
 
 # --- energy balance (validation.md section 4) -----------------------------------------
@@ -89,83 +59,31 @@ def test_mixed_schemes_report_their_residual():
 
 
 # --- absorbed power and losses --------------------------------------------------------
-def laser_sim(dx=2.5e-6, **laser):
-    cfg = config("laser_27k", f"domain.dx={dx}", "domain.lz=10e-6", "numerics.scheme=PSE")
-    cfg = only(cfg, laser=replace(cfg.effects.laser, **laser))
-    return cfg, sheet.Simulation(cfg, SELF)
-
-
-def analytic_face_power(cfg, peak):
-    r_b = cfg.effects.laser.beam_radius
-    half_x, half_y = cfg.domain.lx / 2, cfg.domain.ly / 2
-    s2 = math.sqrt(2.0)
-    return peak * math.pi * r_b**2 / 2 * erf(s2 * half_x / r_b) * erf(s2 * half_y / r_b)
-
-
 @pytest.mark.parametrize("profile, factor", [("as_printed", 0.5), ("normalised", 1.0)])
 def test_absorbed_power_on_a_flat_top_face(profile, factor):
-    cfg, sim = laser_sim(profile=profile)
-    laser = sim.effects[0]
-    expected = analytic_face_power(cfg, laser.params.peak_intensity)
-    assert laser.power == pytest.approx(expected, rel=0.01)
-    p = cfg.effects.laser
-    assert expected == pytest.approx(factor * p.absorptivity * p.power, rel=1e-3)
-    # every top-face particle absorbs, with n_z = 1 away from the face's edges
-    nx, ny, nz = sim.lattice.counts
-    assert laser.index.size == nx * ny
+    r = verification.absorbed_power(SELF, 2.5e-6, profile=profile)
+    assert r["error"] < 0.01
+    assert r["exact"] == pytest.approx(factor * r["nominal"], rel=1e-3)
+    assert r["absorbers"] == r["columns"]  # every top-face particle absorbs
 
 
 def test_loss_from_a_uniformly_hot_box():
-    cfg = config("laser_27k", "domain.lx=30e-6", "domain.ly=40e-6", "domain.lz=20e-6",
-                 "material.initial_temperature=1000.0", "numerics.scheme=PSE", "time.end=1e-6")
-    cfg = only(cfg, convection=True, radiation=True)
-    row = sheet.run(cfg, SELF)["series"][0]
-    d = cfg.domain
-    area = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz)
-    c, r = cfg.effects.convection, cfg.effects.radiation
-    q_l = c.coefficient * (1000.0 - c.ambient) + r.emissivity * r.stefan_boltzmann * (
-        1000.0**4 - r.ambient**4)
-    assert row["lost_power"] == pytest.approx(q_l * area, rel=0.02)
+    assert verification.hot_box_loss(SELF)["error"] < 0.02
 
 
 # --- normals --------------------------------------------------------------------------
 @pytest.mark.parametrize("method", ["void", "labels"])
 def test_normal_of_a_flat_top_face_is_vertical(method):
-    _, sim = laser_sim(dx=5e-6, normals=method)
-    laser = sim.effects[0]
-    ijk = sim.ijk[laser.index]
-    nx, ny, _ = sim.lattice.counts
-    inner = (ijk[:, 0] > 2) & (ijk[:, 0] < nx - 3) & (ijk[:, 1] > 2) & (ijk[:, 1] < ny - 3)
-    assert inner.sum() > 100
-    np.testing.assert_allclose(laser.normal_z[inner], 1.0, atol=0.03)
+    nz = verification.flat_face_normals(SELF, 5e-6, method)
+    assert nz.size > 100
+    np.testing.assert_allclose(nz, 1.0, atol=0.03)
 
 
 def test_normals_tilt_inside_a_cone_shaped_hole():
-    # a cone opening upwards with half-angle 45 degrees: its wall's normal has n_z = sin 45
-    cfg = config("laser_27k", "domain.dx=2.5e-6", "domain.lx=100e-6", "domain.ly=100e-6",
-                 "domain.lz=60e-6", "numerics.scheme=PSE")
-    cfg = only(cfg, laser=True)
-    sim = sheet.Simulation(cfg, SELF)
-    laser = sim.effects[0]
-    p = sim.particles.positions
-    r = np.hypot(p[:, 0] - 50e-6, p[:, 1] - 50e-6)
-    apex = 10e-6
-    theta = math.radians(45.0)
-    inside = r < (p[:, 2] - apex) * math.tan(theta)
-    op = sim.operator
-    labels.mark_candidates(op.ptr, op.end, op.col, np.arange(op.n_rows), inside.astype(np.uint8),
-                           sim.label, sim.ijk, True, np.zeros(op.n_rows, dtype=np.bool_))
-    sim.label[inside] = labels.REMOVED
-    laser.refresh()
-    rows = laser.index
-    rr = r[rows]
-    wall = (rr > 10e-6) & (rr < 35e-6) & ~inside[rows]
-    assert wall.sum() > 50
-    normal = laser.normals(rows[wall])
-    np.testing.assert_allclose(np.median(normal[:, 2]), math.sin(theta), atol=0.05)
-    radial = ((p[rows[wall], 0] - 50e-6) * normal[:, 0] + (p[rows[wall], 1] - 50e-6)
-              * normal[:, 1]) / rr[wall]
-    np.testing.assert_allclose(np.median(radial), -math.cos(theta), atol=0.05)
+    r = verification.cone_normals(SELF, 45.0)
+    assert r["count"] > 50
+    assert abs(np.median(r["n_z"]) - r["exact_n_z"]) < 0.05
+    assert abs(np.median(r["radial"]) - r["exact_radial"]) < 0.05
 
 
 # --- removal and labels ---------------------------------------------------------------

@@ -115,6 +115,7 @@ class Numerics:
     stabilise: bool = True  # blend PSE into schemes whose lattice stencil has growing modes
     cond_limit: float = DEFAULT_COND_LIMIT
     accept_unstable: bool = False  # run even if chi is above the stability limit
+    auto_chi: bool = False  # lower chi to the stability limit instead of refusing to run
 
     def __post_init__(self):
         s = "numerics"
@@ -266,8 +267,8 @@ class Simulation:
         self.initial_temperature = mat.initial_temperature
         self.heat_capacity = mat.density * mat.heat_capacity * p.volume[:n]
         self.stability = self._stability()
-        self.steps, self.dt = plan_steps(0.0, config.time.end,
-                                         diffusion_time_step(num.chi, dx, self.alpha))
+        self.steps, self.dt = plan_steps(0.0, config.time.end, diffusion_time_step(
+            self.stability["chi"], dx, self.alpha))
         self.field = np.full(p.n_local, mat.initial_temperature)
         self.previous = np.empty(n)
         self.removed_time = np.full(n, np.nan)
@@ -304,7 +305,10 @@ class Simulation:
         bound = self.comm.max(self.operator.stability_bound())
         limit = INTEGRATORS[str(num.integrator).lower()].real_stability_limit
         chi_stable = limit / (bound * self.dx**2) if bound > 0 else math.inf
-        if num.chi > chi_stable and not num.accept_unstable:
+        chi = num.chi
+        if num.auto_chi and chi > chi_stable:
+            chi = math.floor(chi_stable * 1000.0) / 1000.0  # rounded down to 3 digits
+        elif chi > chi_stable and not num.accept_unstable:
             raise SetupError(
                 f"numerics.chi = {num.chi!r} is above the stability limit chi <= "
                 f"{chi_stable:.4g} of the {num.integrator} integrator for this operator "
@@ -312,7 +316,8 @@ class Simulation:
                 f"Gershgorin bound {bound:.4g} /m^2); lower numerics.chi, or set "
                 f"numerics.accept_unstable = true to run anyway"
             )
-        return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": num.chi}
+        return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": chi,
+                "chi_requested": num.chi}
 
     # --- the rate --------------------------------------------------------------------
     def rate(self, field, t, out):
@@ -591,6 +596,8 @@ def summarise(sim, series, loop_time) -> dict:
         "stability": sim.stability,
         "conditioning": cond_stats,
         "fallback_rows": comm.sum(op["fallback"]),
+        "pse_blend": sim.operator.pse_blend,
+        "surface_rows": comm.sum(op["surface_rows"]),
         "nnz": comm.sum(op["nnz"]),
         "time": {**sim.setup_times, "loop": loop_time, "per_effect": timers},
     }

@@ -1,0 +1,150 @@
+"""Verification cases of the laser model with known answers (``docs/laser-model.md``).
+
+Each function builds a small sheet from the shipped scenes, runs or sets it up, and
+returns the measured figures next to the exact ones. The tests assert on them and
+``run/laser_verification.py`` prints them for the docs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from scipy.special import erf, erfc
+
+from psph import effects, labels
+from psph import scene as scenes
+from psph.cases import sheet
+
+
+def config(name="laser_27k", *overrides) -> sheet.Sheet:
+    """A shipped scene with overrides, writing no files."""
+    return scenes.load(name, ['output.dir=""', *overrides]).config
+
+
+def only(cfg: sheet.Sheet, **named) -> sheet.Sheet:
+    """``cfg`` with exactly the effects in ``named`` (name -> params, or True for the
+    scene's own parameters, or their defaults if the scene has none)."""
+    chosen = {}
+    for name, params in named.items():
+        chosen[name] = getattr(cfg.effects, name) if params is True else params
+        if chosen[name] is None:
+            chosen[name] = effects.parameter_classes()[name]()
+    return replace(cfg, effects=sheet.Effects(**chosen))
+
+
+def ierfc_solution(depth, t, q, material):
+    """``T0 + (2 q / k) sqrt(alpha t) ierfc(d / (2 sqrt(alpha t)))`` (validation.md, 3)."""
+    k, alpha, t0 = material.conductivity, material.diffusivity, material.initial_temperature
+    x = depth / (2.0 * math.sqrt(alpha * t))
+    ierfc = np.exp(-x * x) / math.sqrt(math.pi) - x * erfc(x)
+    return t0 + 2.0 * q / k * math.sqrt(alpha * t) * ierfc
+
+
+def flat_plate(comm, dx, *overrides) -> dict:
+    """The flat plate under a uniform flux against its erfc solution.
+
+    Errors are relative to the exact surface temperature rise; ``energy_error`` compares
+    the stored energy with ``q * area * t``.
+    """
+    cfg = config("flat_plate", f"domain.dx={dx}", *overrides)
+    result = sheet.run(cfg, comm, keep_fields=True)
+    s = result["summary"]
+    out = {"dx": dx, "particles": s["particles"], "steps": s["steps"]}
+    if comm.is_root:
+        f = result["fields"]
+        q = cfg.effects.laser.peak_intensity
+        exact = ierfc_solution(cfg.domain.lz - f["position"][:, 2], s["t_end"], q, cfg.material)
+        rise = exact.max() - cfg.material.initial_temperature
+        e = (f["temperature"] - exact) / rise
+        energy_in = q * cfg.domain.lx * cfg.domain.ly * s["t_end"]
+        out.update(l2=float(math.sqrt(np.mean(e * e))), max=float(np.abs(e).max()),
+                   energy_error=abs(s["energy"]["stored"] - energy_in) / energy_in,
+                   absorbed_error=abs(s["energy"]["absorbed"] - energy_in) / energy_in)
+    return comm.bcast(out)
+
+
+def laser_setup(comm, dx=2.5e-6, **laser) -> tuple:
+    """A thin sheet (lz = 10 um) with only the laser, set up but not run."""
+    cfg = config("laser_27k", f"domain.dx={dx}", "domain.lz=10e-6", "numerics.scheme=PSE")
+    cfg = only(cfg, laser=replace(cfg.effects.laser, **laser))
+    return cfg, sheet.Simulation(cfg, comm)
+
+
+def absorbed_power(comm, dx=2.5e-6, **laser) -> dict:
+    """Laser power on a flat top face against the analytic integral of ``q_s`` over it."""
+    cfg, sim = laser_setup(comm, dx, **laser)
+    effect = sim.effects[0]
+    r_b = cfg.effects.laser.beam_radius
+    s2 = math.sqrt(2.0)
+    exact = (effect.params.peak_intensity * math.pi * r_b**2 / 2
+             * erf(s2 * cfg.domain.lx / 2 / r_b) * erf(s2 * cfg.domain.ly / 2 / r_b))
+    power = comm.sum(effect.power)
+    absorbers = comm.sum(int(effect.index.size))
+    nx, ny, _ = sim.lattice.counts
+    return {"dx": dx, "power": power, "exact": exact, "error": abs(power - exact) / exact,
+            "absorbers": absorbers, "columns": nx * ny,
+            "nominal": cfg.effects.laser.absorptivity * cfg.effects.laser.power}
+
+
+def hot_box_loss(comm, temperature=1000.0) -> dict:
+    """Convection and radiation from a uniformly hot box against ``q_l`` times its area."""
+    cfg = config("laser_27k", "domain.lx=30e-6", "domain.ly=40e-6", "domain.lz=20e-6",
+                 f"material.initial_temperature={temperature}", "numerics.scheme=PSE",
+                 "time.end=1e-6")
+    cfg = only(cfg, convection=True, radiation=True)
+    row = sheet.run(cfg, comm)["series"][0]
+    d = cfg.domain
+    area = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz)
+    c, r = cfg.effects.convection, cfg.effects.radiation
+    q_l = c.coefficient * (temperature - c.ambient) + r.emissivity * r.stefan_boltzmann * (
+        temperature**4 - r.ambient**4)
+    return {"loss": row["lost_power"], "exact": q_l * area,
+            "error": abs(row["lost_power"] - q_l * area) / (q_l * area)}
+
+
+def flat_face_normals(comm, dx=5e-6, method="void") -> np.ndarray:
+    """``n_z`` of the top-face absorbers at least three particles from the face's edges."""
+    _, sim = laser_setup(comm, dx, normals=method)
+    effect = sim.effects[0]
+    ijk = sim.ijk[effect.index]
+    nx, ny, _ = sim.lattice.counts
+    inner = (ijk[:, 0] > 2) & (ijk[:, 0] < nx - 3) & (ijk[:, 1] > 2) & (ijk[:, 1] < ny - 3)
+    return effect.normal_z[inner]
+
+
+def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
+    """Normals on the wall of a cone-shaped hole (apex 10 um above the bottom, opening
+    upwards) against the exact wall normal ``(-cos a r_hat, sin a)``.
+
+    The cone is carved out with the removal rule itself (its nearest neighbours become
+    SURFACE); the wall particles checked are the absorbers 10 to 35 um from the axis.
+    """
+    cfg = config("laser_27k", f"domain.dx={dx}", "domain.lx=100e-6", "domain.ly=100e-6",
+                 "domain.lz=60e-6", "numerics.scheme=PSE")
+    cfg = only(cfg, laser=replace(cfg.effects.laser, normals=method))
+    sim = sheet.Simulation(cfg, comm)
+    effect = sim.effects[0]
+    p = sim.particles.positions
+    n = sim.particles.n_owned
+    cx, cy = 50e-6, 50e-6
+    r = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
+    a = math.radians(half_angle_deg)
+    inside = r < (p[:, 2] - 10e-6) * math.tan(a)
+    op = sim.operator
+    labels.mark_candidates(op.ptr, op.end, op.col, np.arange(n), inside.astype(np.uint8),
+                           sim.label, sim.ijk, True, np.zeros(n, dtype=np.bool_))
+    sim.label[inside] = labels.REMOVED
+    if method == "labels":
+        alive = sim.label != labels.REMOVED
+        op.rebuild_rows(np.arange(n), p, sim.particles.volume, alive,
+                        labels.is_surface(sim.label[:n]))
+    effect.refresh()
+    rows = effect.index
+    wall = (r[rows] > 10e-6) & (r[rows] < 35e-6)
+    rows = rows[wall]
+    normal = effect.normals(rows)
+    radial = ((p[rows, 0] - cx) * normal[:, 0] + (p[rows, 1] - cy) * normal[:, 1]) / r[rows]
+    return {"count": int(rows.size), "n_z": normal[:, 2], "radial": radial,
+            "exact_n_z": math.sin(a), "exact_radial": -math.cos(a)}

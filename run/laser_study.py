@@ -1,0 +1,302 @@
+"""The seed's 72-configuration laser-drilling study (section 4.2, tables 3 to 6).
+
+6 schemes x 2 kernels x h/dx in {1, 1.25, 1.5} x {27k, 203k particles}, the scenes
+``laser_27k`` and ``laser_203k`` (seed table 2, 150 us pulse), through the Python API.
+chi = 0.25 as in the seed, lowered to the proven stability limit where the operator
+needs it (``numerics.auto_chi``; the chi used is in the tables). Writes
+
+- ``docs/results/laser_study.csv``: every configuration (removed volume, penetration,
+  validity checks, energy residual, chi, steps, wall times, the seed's values);
+- ``docs/results/laser_penetration.csv``: penetration depth against time, every run;
+- ``docs/figures/laser_penetration.png``: depth against time for the six schemes at
+  both resolutions (Wendland, h = 1.5 dx; like seed figure 7);
+- ``docs/figures/laser_removed_volume.png``: removed volume per scheme (like figure 6);
+- ``docs/laser-study.md``: tables laid out like seed tables 3 to 6, ours beside the seed's.
+
+    source run/env.sh
+    mpirun -n 2 .venv/bin/python run/laser_study.py          # about 10 minutes
+    mpirun -n 2 .venv/bin/python run/laser_study.py --only 27k
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import pathlib
+import sys
+import time
+
+import psph
+from psph.parallel import world
+from psph.schemes import SCHEMES
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+KERNELS = ("cubic_spline", "wendland_quintic")
+H_OVER_DX = (1.0, 1.25, 1.5)
+RESOLUTIONS = {"27k": "laser_27k", "203k": "laser_203k"}
+
+# The seed's tables 3-6: removed volume (%), full penetration, runtime (s) for
+# h/dx = 1, 1.25, 1.5. None is the seed's "-": no value (invalid run) or, in the
+# penetration row of a valid run, no full penetration.
+SEED = {
+    ("27k", "cubic_spline"): {
+        "BSH": ([63.41, 74.36, 79.37], [1, 1, 1], [32, 60, 102]),
+        "PSE": ([72.83, 78.13, 83.4], [1, 1, 1], [77, 137, 237]),
+        "RKPM": ([63.28, 63.53, 78.18], [1, 1, 1], [28, 53, 86]),
+        "CSPM": ([74.99, 83.82, None], [1, 1, None], [73, 130, 200]),
+        "ICSPM": ([74.99, 83.02, None], [1, 1, None], [73, 131, 200]),
+        "FMFS": ([80.77, 80.68, 84.76], [1, 1, 1], [38, 74, 123]),
+    },
+    ("27k", "wendland_quintic"): {
+        "BSH": ([65.95, 72.66, 78.56], [1, 1, 1], [32, 61, 101]),
+        "PSE": ([72.83, 78.13, 83.4], [1, 1, 1], [77, 137, 237]),
+        "RKPM": ([78.47, 76.44, 80.47], [1, 1, 1], [29, 53, 88]),
+        "CSPM": ([76.52, 77.63, 87.85], [1, 1, 1], [73, 129, 205]),
+        "ICSPM": ([76.52, 77.67, 89.51], [1, 1, 1], [73, 129, 205]),
+        "FMFS": ([80.47, 81.44, 85.39], [1, 1, 1], [38, 74, 122]),
+    },
+    ("203k", "cubic_spline"): {
+        "BSH": ([40.17, 39.35, 68.66], [0, 0, 1], [671, 1234, 2095]),
+        "PSE": ([60.21, 74.92, 86.73], [1, 1, 1], [2405, 4489, 7628]),
+        "RKPM": ([32.61, 33.42, None], [0, 0, None], [1134, 2167, 3536]),
+        "CSPM": ([71.50, None, None], [1, None, None], [2589, 4541, 5357]),
+        "ICSPM": ([71.50, None, None], [1, None, None], [2592, 4515, 5609]),
+        "FMFS": ([87.74, 89.63, 90.69], [1, 1, 1], [1358, 2653, 4433]),
+    },
+    ("203k", "wendland_quintic"): {
+        "BSH": ([41.48, 39.08, 63.13], [0, 0, None], [660, 1268, 2115]),
+        "PSE": ([60.21, 74.92, 86.73], [1, 1, 1], [2405, 4489, 7628]),
+        "RKPM": ([87.03, 46.69, 48.91], [1, 1, 1], [1106, 2015, 3364]),
+        "CSPM": ([76.51, 69.01, 97.55], [1, 1, 1], [2022, 4666, 7630]),
+        "ICSPM": ([76.51, 63.43, None], [1, 1, None], [2028, 4673, 7591]),
+        "FMFS": ([87.74, 89.42, 90.97], [1, 1, 1], [1213, 2819, 4534]),
+    },
+}
+
+FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "particles", "ranks", "chi",
+          "chi_stable", "steps", "removed_volume_pct", "full_penetration", "penetration_time",
+          "penetration_depth", "max_temperature", "min_temperature", "max_step_rise",
+          "valid", "relative_residual", "fallback_rows", "pse_blend", "time_setup",
+          "time_loop", "time_total", "seed_removed_volume_pct", "seed_full_penetration",
+          "seed_runtime"]
+
+
+def validity(s, material) -> bool:
+    """The issue's bar: finite, and every live particle within [T_inf - 1 K, T_m + the
+    largest one-step rise]."""
+    ex = s["extremes"]
+    finite = all(math.isfinite(v) for v in (ex["min_temperature"], ex["max_temperature"],
+                                            s["energy"]["relative_residual"]))
+    return bool(finite and ex["min_temperature"] >= material.initial_temperature - 1.0
+                and ex["max_temperature"] <= material.melting_temperature + ex["max_step_rise"])
+
+
+def run_one(comm, resolution, kernel, scheme, h):
+    scene = psph.load(RESOLUTIONS[resolution], [
+        'output.dir=""', f"numerics.scheme={scheme}", f"numerics.kernel={kernel}",
+        f"numerics.h_over_dx={h}", "numerics.auto_chi=true"])
+    comm.barrier()
+    start = time.perf_counter()
+    result = psph.run(scene, comm)
+    total = time.perf_counter() - start
+    s = result["summary"]
+    seed = SEED[(resolution, kernel)][scheme]
+    k = H_OVER_DX.index(h)
+    row = {
+        "resolution": resolution, "kernel": kernel, "scheme": scheme, "h_over_dx": h,
+        "particles": s["particles"], "ranks": s["ranks"], "chi": s["stability"]["chi"],
+        "chi_stable": s["stability"]["chi_stable"], "steps": s["steps"],
+        "removed_volume_pct": s["removed_volume_pct"],
+        "full_penetration": int(s["full_penetration"]),
+        "penetration_time": s["penetration_time"], "penetration_depth": s["penetration_depth"],
+        "max_temperature": s["extremes"]["max_temperature"],
+        "min_temperature": s["extremes"]["min_temperature"],
+        "max_step_rise": s["extremes"]["max_step_rise"],
+        "valid": int(validity(s, scene.config.material)),
+        "relative_residual": s["energy"]["relative_residual"],
+        "fallback_rows": s["fallback_rows"], "pse_blend": s["pse_blend"],
+        "time_setup": s["time"]["setup"], "time_loop": s["time"]["loop"], "time_total": total,
+        "seed_removed_volume_pct": seed[0][k], "seed_full_penetration": seed[1][k],
+        "seed_runtime": seed[2][k],
+    }
+    depth = [(r["time"], r["penetration_depth"]) for r in result["series"]]
+    return row, depth
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", choices=tuple(RESOLUTIONS), help="run one resolution")
+    p.add_argument("--schemes", nargs="+", default=list(SCHEMES))
+    args = p.parse_args()
+    comm = world()
+    resolutions = [args.only] if args.only else list(RESOLUTIONS)
+    configs = [(r, k, s, h) for r in resolutions for k in KERNELS for s in args.schemes
+               for h in H_OVER_DX]
+    rows, depths = [], {}
+    start = time.perf_counter()
+    for n, config in enumerate(configs, 1):
+        row, depth = run_one(comm, *config)
+        rows.append(row)
+        depths[config] = depth
+        if comm.is_root:
+            eta = (time.perf_counter() - start) / n * (len(configs) - n)
+            print(f"[{n:2d}/{len(configs)}] {config[0]:4s} {config[1]:16s} {config[2]:5s} "
+                  f"h={config[3]:<4}: removed {row['removed_volume_pct']:6.2f} %, full pen. "
+                  f"{'yes' if row['full_penetration'] else 'no '}, valid {row['valid']}, "
+                  f"{row['time_total']:5.1f} s; ETA {eta:4.0f} s", file=sys.stderr, flush=True)
+    elapsed = time.perf_counter() - start
+    if comm.is_root:
+        write_outputs(rows, depths, elapsed, comm.size)
+
+
+def write_outputs(rows, depths, elapsed, ranks):
+    results = ROOT / "docs" / "results"
+    figures = ROOT / "docs" / "figures"
+    results.mkdir(parents=True, exist_ok=True)
+    figures.mkdir(parents=True, exist_ok=True)
+    with open(results / "laser_study.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    with open(results / "laser_penetration.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["resolution", "kernel", "scheme", "h_over_dx", "time", "penetration_depth"])
+        for (r, k, s, h), series in depths.items():
+            for t, d in series:
+                w.writerow([r, k, s, h, t, d])
+    plot_penetration(depths, figures / "laser_penetration.png")
+    plot_removed_volume(rows, figures / "laser_removed_volume.png")
+    (ROOT / "docs" / "laser-study.md").write_text(markdown(rows, elapsed, ranks))
+
+
+def plot_penetration(depths, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    resolutions = sorted({c[0] for c in depths}, key=list(RESOLUTIONS).index)
+    fig, axes = plt.subplots(1, len(resolutions), figsize=(5.5 * len(resolutions), 4.2),
+                             squeeze=False, sharey=True)
+    for ax, res in zip(axes[0], resolutions):
+        for scheme in SCHEMES:
+            series = depths.get((res, "wendland_quintic", scheme, 1.5))
+            if series:
+                t, d = zip(*series)
+                ax.plot([x * 1e6 for x in t], [y * 1e6 for y in d], label=scheme)
+        ax.axhline(150.0, color="grey", lw=0.8, ls=":")
+        ax.set_title(f"{res} particles, Wendland, h = 1.5 dx")
+        ax.set_xlabel("time (us)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("penetration depth (um)")
+    axes[0][0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_removed_volume(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    x = np.arange(len(SCHEMES))
+    series = [(res, src) for res in RESOLUTIONS for src in ("psph", "seed")]
+    width = 0.8 / len(series)
+    for n, (res, src) in enumerate(series):
+        values = []
+        for scheme in SCHEMES:
+            match = [r for r in rows if r["resolution"] == res and r["scheme"] == scheme
+                     and r["kernel"] == "wendland_quintic" and r["h_over_dx"] == 1.5]
+            key = "removed_volume_pct" if src == "psph" else "seed_removed_volume_pct"
+            v = match[0][key] if match else None
+            values.append(np.nan if v is None else v)
+        ax.bar(x + (n - (len(series) - 1) / 2) * width, values, width,
+               label=f"{src} {res}", hatch="//" if src == "seed" else None, alpha=0.85)
+    ax.set_xticks(x, SCHEMES)
+    ax.set_ylabel("removed volume (% of the beam cylinder)")
+    ax.set_title("Removed volume after 150 us (Wendland, h = 1.5 dx)")
+    ax.legend(ncol=2, fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _pen(v):
+    return "-" if v is None or v == "" else ("yes" if int(v) else "no")
+
+
+def markdown(rows, elapsed, ranks) -> str:
+    invalid = sum(1 for r in rows if not r["valid"])
+    out = [
+        "# The seed's 72-configuration laser study, rerun",
+        "",
+        "Generated by `mpirun -n 2 .venv/bin/python run/laser_study.py` (do not edit by hand).",
+        f"{len(rows)} configurations on {ranks} ranks; the whole study took "
+        f"**{elapsed:.0f} s** ({elapsed / 60:.1f} min) of wall time on this 2-core machine. "
+        f"The seed's tables add up to about 125,000 s on one core.",
+        "",
+        f"**Valid configurations: {len(rows) - invalid} of {len(rows)}** (the seed: 64 of 72). "
+        "Valid means: no NaN or Inf, and every live particle stays between T_inf - 1 K and "
+        "T_m plus the largest rise one step gave (both measured every step).",
+        "",
+        "Each cell: **psph** / seed. Removed volume in % of the cylinder pi r_b^2 l_z; full "
+        "penetration; runtime in s (psph: setup + time loop on 2 ranks; seed: one core of an "
+        "i5-4690). chi is 0.25 unless the stability limit of the operator is lower; then the "
+        "limit is used and shown. Set-up of the runs: `docs/laser-model.md`.",
+        "",
+    ]
+    for (res, kernel) in SEED:
+        block = [r for r in rows if r["resolution"] == res and r["kernel"] == kernel]
+        if not block:
+            continue
+        out += [f"## {res} particles, {kernel.replace('_', ' ')}", "",
+                "| method | quantity | h = dx | h = 1.25 dx | h = 1.5 dx |",
+                "|---|---|---|---|---|"]
+        for scheme in SCHEMES:
+            cells = {r["h_over_dx"]: r for r in block if r["scheme"] == scheme}
+            if not cells:
+                continue
+            vol, pen, rt, chi = [], [], [], []
+            for h in H_OVER_DX:
+                r = cells[h]
+                seed_vol = r["seed_removed_volume_pct"]
+                mark = "" if r["valid"] else " (invalid)"
+                vol.append(f"**{r['removed_volume_pct']:.2f}**{mark} / "
+                           f"{'-' if seed_vol is None else f'{seed_vol:.2f}'}")
+                pt = r["penetration_time"]
+                when = f" at {pt * 1e6:.0f} us" if r["full_penetration"] else ""
+                pen.append(f"**{_pen(r['full_penetration'])}**{when} / "
+                           f"{_pen(r['seed_full_penetration'])}")
+                rt.append(f"**{r['time_total']:.1f}** / {r['seed_runtime']}")
+                chi.append(f"{r['chi']:.3g}" + ("" if r["chi"] == 0.25 else " (limit)"))
+            out += [f"| {scheme} | rem. vol. (%) | " + " | ".join(vol) + " |",
+                    "|  | full pen. | " + " | ".join(pen) + " |",
+                    "|  | runtime (s) | " + " | ".join(rt) + " |",
+                    "|  | chi | " + " | ".join(chi) + " |"]
+        out.append("")
+    out += ["## Energy residual and conditioning", "",
+            "The relative energy residual |absorbed - stored - lost - removed| / absorbed of "
+            "each run measures the non-conservation of mixing a corrected interior scheme "
+            "with PSE surface rows; BSH and PSE (PSE on the surfaces) mix two conservative "
+            "schemes with different weights.", "",
+            "| resolution | kernel | scheme | h = dx | h = 1.25 dx | h = 1.5 dx |", "|---|---|---|---|---|---|"]
+    for (res, kernel) in SEED:
+        for scheme in SCHEMES:
+            cells = {r["h_over_dx"]: r for r in rows if r["resolution"] == res
+                     and r["kernel"] == kernel and r["scheme"] == scheme}
+            if len(cells) == 3:
+                out.append(f"| {res} | {kernel} | {scheme} | " + " | ".join(
+                    f"{cells[h]['relative_residual']:.2e}" for h in H_OVER_DX) + " |")
+    out += ["", "![penetration depth against time](figures/laser_penetration.png)", "",
+            "![removed volume per scheme](figures/laser_removed_volume.png)", ""]
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    main()
