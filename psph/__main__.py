@@ -64,12 +64,12 @@ def _overrides(args, case) -> list[str]:
 
 def _load(args, scenes):
     """Parse the scene twice if needed: shortcuts map to keys that depend on the case."""
-    scene = scenes.load(args.scene)
+    case = scenes.case_of(args.scene)
     unknown = [f for f in ("out", "arrangement") if getattr(args, f) is not None
-               and f not in SHORTCUTS[scene.case]]
+               and f not in SHORTCUTS.get(case, {})]
     if unknown:
-        raise scenes.SceneError(f"--{unknown[0]} does not apply to a {scene.case} scene")
-    return scenes.load(args.scene, _overrides(args, scene.case))
+        raise scenes.SceneError(f"--{unknown[0]} does not apply to a {case} scene")
+    return scenes.load(args.scene, _overrides(args, case))
 
 
 def main(argv=None) -> int:
@@ -133,9 +133,10 @@ def _run_sheet(scene, args, comm) -> int:
             sim = sheet.Simulation(config, comm)
         except sheet.SetupError as exc:
             return _fail(comm, str(exc), EXIT_BAD_INPUT)
+        particles = comm.sum(sim.particles.n_owned)  # collective: outside the root branch
         if comm.is_root:
             st = sim.stability
-            print(f"{args.scene}: valid sheet scene; {comm.sum(sim.particles.n_owned)} "
+            print(f"{args.scene}: valid sheet scene; {particles} "
                   f"particles, {sim.steps} steps of {sim.dt:.4g} s, chi {st['chi']} "
                   f"(stable up to {st['chi_stable']:.4g}), effects: "
                   f"{', '.join(e.name for e in sim.effects) or 'none'}")

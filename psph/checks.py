@@ -6,24 +6,35 @@ from __future__ import annotations
 import math
 
 
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def finite(section: str, obj, *names):
+    for name in names:
+        value = getattr(obj, name)
+        if not _number(value):
+            raise ValueError(f"{section}.{name} = {value!r} must be a finite number")
+
+
 def positive(section: str, obj, *names):
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (_number(value) and value > 0):
             raise ValueError(f"{section}.{name} = {value!r} must be a positive number")
 
 
 def non_negative(section: str, obj, *names):
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        if not (_number(value) and value >= 0):
             raise ValueError(f"{section}.{name} = {value!r} must be zero or positive")
 
 
 def temperature(section: str, obj, *names):
     for name in names:
         value = getattr(obj, name)
-        if not (math.isfinite(value) and value > 0):
+        if not (_number(value) and value > 0):
             raise ValueError(
                 f"{section}.{name} = {value!r} K is not a temperature: it must be above 0 K"
             )
@@ -32,7 +43,7 @@ def temperature(section: str, obj, *names):
 def fraction(section: str, obj, *names):
     for name in names:
         value = getattr(obj, name)
-        if not (0.0 <= value <= 1.0):
+        if not (_number(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{section}.{name} = {value!r} must lie in [0, 1]")
 
 

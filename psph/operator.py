@@ -76,14 +76,17 @@ class LaplacianOperator:
         _apply(self.ptr, self.end, self.col.view(np.uint32), self.val, field, out, scale)
         return out
 
-    def stability_bound(self) -> float:
+    def stability_bound(self, rows=None) -> float:
         """Gershgorin bound on the spectral radius of the local rows (``>= |lambda|``).
 
         Row ``i`` of ``lap`` has diagonal ``-sum_j w_ij`` and off-diagonals ``w_ij``, so
         every eigenvalue satisfies ``|lambda| <= max_i (|sum_j w_ij| + sum_j |w_ij|)``.
-        Take the maximum over ranks for the global bound.
+        Take the maximum over ranks for the global bound. ``rows`` restricts the maximum
+        to some rows (e.g. those just rebuilt).
         """
-        return float(_gershgorin(self.ptr, self.end, self.val))
+        if rows is None:
+            rows = np.arange(self.n_rows)
+        return float(_gershgorin(self.ptr, self.end, self.val, np.asarray(rows, np.int64)))
 
     def rebuild_rows(self, rows, positions, volume, alive, surface):
         """Drop dead columns from ``rows`` and re-assemble them over the live ones.
@@ -230,8 +233,8 @@ def _slots(ptr, rows):
 
 
 def _compact(ptr, col, active_rows):
-    if active_rows.all():
-        return ptr, col
+    if active_rows.all():  # copies: rows shrink in place later, the caller's list must not
+        return ptr.copy(), col.copy()
     lengths = np.diff(ptr) * active_rows
     new_ptr = np.zeros_like(ptr)
     np.cumsum(lengths, out=new_ptr[1:])
@@ -281,9 +284,10 @@ def _scatter_rows(sub_ptr, sub_val, ptr, val, rows):
 
 
 @njit(cache=True)
-def _gershgorin(ptr, end, val):
+def _gershgorin(ptr, end, val, rows):
     bound = 0.0
-    for i in range(ptr.shape[0] - 1):
+    for n in range(rows.shape[0]):
+        i = rows[n]
         s = 0.0
         a = 0.0
         for k in range(ptr[i], end[i]):

@@ -80,14 +80,23 @@ class Scene:
         return Path(self.source).stem
 
 
+def _read(path) -> dict:
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+
+
+def case_of(name_or_path: str):
+    """The ``case`` a scene file names (None if it names none), without validating it."""
+    return _read(resolve(name_or_path)).get("case")
+
+
 def load(name_or_path: str, overrides=()) -> Scene:
     """Read a scene, apply ``section.key=value`` overrides, return the :class:`Scene`."""
     path = resolve(name_or_path)
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    data = _read(path)
     for item in overrides:
         _apply_override(data, item)
     return parse(data, source=str(path))

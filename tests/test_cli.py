@@ -111,6 +111,10 @@ def test_unknown_scene_is_named():
         (["--out", "/proc/psph-out"], "output.dir = '/proc/psph-out' cannot be written"),
         (["--out", "README.md/out"], "output.dir = 'README.md/out' cannot be created"),
         (["--set", "parallel.slab_axis=2"], "parallel.slab_axis = 2 is not known; choose one of 0, 1"),
+        (["--set", "numerics.h_over_dx=0.4"], "numerics.h_over_dx = 0.4 gives a support 2h of at most dx"),
+        (["--set", "effects.laser.offset_x=nan"], "effects.laser.offset_x = nan must be a finite number"),
+        (["--set", "effects.laser.offset_y=150e-6"], "put the beam axis off the top face"),
+        (["--set", "time.end=100.0", "--set", "effects.laser.end=100.0"], "time.end = 100.0 s needs"),
     ],
 )
 def test_bad_laser_scene_gives_one_message_and_status_2(args, message, tmp_path):
@@ -163,3 +167,27 @@ def test_default_run_without_arguments(tmp_path):
     assert proc.stdout.startswith("laser_27k: FMFS inside, PSE on surfaces")
     assert "particles 26691, steps 129" in proc.stdout
     assert (tmp_path / "out" / "laser_27k" / "summary.json").exists()
+
+
+def test_check_and_watchdog_under_mpirun(tmp_path):
+    """The failure and validation paths are collective too: no rank may hang."""
+    proc = psph("laser_27k", "--check", ranks=2, timeout=120)
+    assert proc.returncode == 0 and "valid sheet scene; 26691 particles" in proc.stdout
+    out = tmp_path / "o"
+    proc = psph("laser_27k", "--out", str(out), "--set", "watchdog.max_temperature=400.0",
+                ranks=2, timeout=120)
+    assert proc.returncode == 3
+    assert proc.stderr.count("psph: error: watchdog: step 1 ") == 1
+    assert "Traceback" not in proc.stderr
+    failure = json.loads((out / "failure.json").read_text())
+    assert failure["step"] == 1 and failure["summary"]["ranks"] == 2
+    assert (out / "fields_at_failure.npz").exists() and not (out / "summary.json").exists()
+
+
+def test_overrides_can_complete_a_scene(tmp_path):
+    scene_file = tmp_path / "partial.toml"
+    scene_file.write_text('schema_version = 1\ncase = "sheet"\n[domain]\nlx = 20e-6\n'
+                          'ly = 20e-6\nlz = 20e-6\n')
+    proc = psph(str(scene_file), "--check", "--set", "domain.dx=5e-6")
+    assert proc.returncode == 0, proc.stderr
+    assert "valid sheet scene; 125 particles" in proc.stdout

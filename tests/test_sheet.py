@@ -18,7 +18,7 @@ from psph.parallel import world
 SELF = world().split(world().rank)  # each rank runs these serial tests on its own
 
 
-# --- flat plate (validation.md section 3) ---------------------------------------------
+# --- flat plate (docs/laser-verification.md) ---------------------------------------------
 def test_flat_plate_matches_erfc_and_converges():
     coarse = verification.flat_plate(SELF, 5e-6)
     fine = verification.flat_plate(SELF, 2.5e-6)
@@ -35,11 +35,13 @@ def test_flat_plate_converges_faster_with_mirror_walls():
     assert mirror["max"] < 0.2 * seed_like["max"]
 
 
-# --- energy balance (validation.md section 4) -----------------------------------------
-@pytest.mark.parametrize("scheme", ["BSH", "PSE"])
+# --- energy balance (docs/laser-model.md) -----------------------------------------
+@pytest.mark.parametrize("scheme, integrator", [("BSH", "euler"), ("PSE", "euler"),
+                                                 ("PSE", "rk4")])
 @pytest.mark.parametrize("all_effects", [False, True])
-def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, all_effects):
-    cfg = config("laser_27k", f"numerics.scheme={scheme}", f"numerics.surface_scheme={scheme}")
+def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, integrator, all_effects):
+    cfg = config("laser_27k", f"numerics.scheme={scheme}", f"numerics.surface_scheme={scheme}",
+                 f"numerics.integrator={integrator}")
     if not all_effects:
         cfg = only(cfg, laser=True)
     s = sheet.run(cfg, SELF)["summary"]
@@ -55,7 +57,8 @@ def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, all_effect
 def test_mixed_schemes_report_their_residual():
     s = sheet.run(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6"), SELF)["summary"]
     assert (s["scheme"], s["surface_scheme"]) == ("FMFS", "PSE")
-    assert 1e-8 < s["energy"]["relative_residual"] < 0.5
+    # measured 1.2e-3 (docs/laser-verification.md has the full run: 2e-3)
+    assert 1e-5 < s["energy"]["relative_residual"] < 5e-3
 
 
 # --- absorbed power and losses --------------------------------------------------------

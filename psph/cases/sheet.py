@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import tempfile
 import time as _time
 from collections import defaultdict
@@ -43,6 +44,7 @@ from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
 
 WALLS = ("mirror", "one_sided")
+MAX_STEPS = 10_000_000
 TRUNCATED_ROWS = ("surface_scheme", "scheme")
 
 
@@ -121,10 +123,12 @@ class Numerics:
         s = "numerics"
         object.__setattr__(self, "scheme", str(self.scheme).upper())
         object.__setattr__(self, "surface_scheme", str(self.surface_scheme).upper())
+        object.__setattr__(self, "kernel", str(self.kernel).lower())
+        object.__setattr__(self, "integrator", str(self.integrator).lower())
         checks.choice(s, "scheme", self.scheme, SCHEMES)
         checks.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
         checks.choice(s, "kernel", self.kernel, tuple(KERNELS))
-        checks.choice(s, "integrator", str(self.integrator).lower(), tuple(INTEGRATORS))
+        checks.choice(s, "integrator", self.integrator, tuple(INTEGRATORS))
         checks.choice(s, "volumes", self.volumes, VOLUMES)
         checks.choice(s, "walls", self.walls, WALLS)
         checks.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
@@ -135,6 +139,12 @@ class Numerics:
                 f"use walls = 'one_sided' with volumes = {self.volumes!r}"
             )
         checks.positive(s, self, "h_over_dx", "chi", "cond_limit")
+        if not self.h_over_dx > 0.5:
+            raise ValueError(
+                f"numerics.h_over_dx = {self.h_over_dx!r} gives a support 2h of at most dx: "
+                f"no particle would have a neighbour; use h_over_dx > 0.5 (the seed uses "
+                f"1, 1.25 and 1.5)"
+            )
 
 
 @dataclass(frozen=True)
@@ -212,6 +222,14 @@ class Sheet:
 
     def __post_init__(self):
         laser = self.effects.laser
+        d = self.domain
+        if laser is not None and not (abs(laser.offset_x) <= d.lx / 2
+                                      and abs(laser.offset_y) <= d.ly / 2):
+            raise ValueError(
+                f"effects.laser.offset_x, offset_y = ({laser.offset_x!r}, {laser.offset_y!r}) m "
+                f"put the beam axis off the top face; they must lie within +-lx/2 = "
+                f"+-{d.lx / 2!r} and +-ly/2 = +-{d.ly / 2!r}"
+            )
         if laser is not None and laser.start >= self.time.end:
             raise ValueError(
                 f"effects.laser.start = {laser.start!r} s is not before time.end = "
@@ -269,6 +287,12 @@ class Simulation:
         self.stability = self._stability()
         self.steps, self.dt = plan_steps(0.0, config.time.end, diffusion_time_step(
             self.stability["chi"], dx, self.alpha))
+        if self.steps > MAX_STEPS:
+            raise SetupError(
+                f"time.end = {config.time.end!r} s needs {self.steps} steps of {self.dt:.3g} s "
+                f"(chi = {self.stability['chi']!r}), more than {MAX_STEPS}; raise numerics.chi "
+                f"or shorten time.end"
+            )
         self.field = np.full(p.n_local, mat.initial_temperature)
         self.previous = np.empty(n)
         self.removed_time = np.full(n, np.nan)
@@ -307,7 +331,8 @@ class Simulation:
         chi_stable = limit / (bound * self.dx**2) if bound > 0 else math.inf
         chi = num.chi
         if num.auto_chi and chi > chi_stable:
-            chi = math.floor(chi_stable * 1000.0) / 1000.0  # rounded down to 3 digits
+            digits = 2 - math.floor(math.log10(chi_stable))  # 3 significant digits, down
+            chi = math.floor(chi_stable * 10.0**digits) / 10.0**digits
         elif chi > chi_stable and not num.accept_unstable:
             raise SetupError(
                 f"numerics.chi = {num.chi!r} is above the stability limit chi <= "
@@ -318,6 +343,28 @@ class Simulation:
             )
         return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": chi,
                 "chi_requested": num.chi}
+
+    def check_stability(self, local_bound):
+        """After rows were rebuilt: the Gershgorin bound of the rebuilt rows (collective).
+
+        A rebuilt row can have a larger bound than any row at set-up (a corrected scheme
+        on a support cut by the hole, ``numerics.truncated_rows = "scheme"``). If the step
+        is no longer provably stable, warn once on the root rank and record it in the
+        summary; the watchdog still stops a run that actually blows up.
+        """
+        bound = self.comm.max(local_bound)
+        st = self.stability
+        if bound <= st["gershgorin_bound"]:
+            return
+        st["gershgorin_bound"] = bound
+        limit = INTEGRATORS[self.config.numerics.integrator].real_stability_limit
+        st["chi_stable"] = limit / (bound * self.dx**2)
+        if st["chi"] > st["chi_stable"] and "unstable_from_step" not in st:
+            st["unstable_from_step"] = self.step_index
+            if self.comm.is_root:
+                print(f"psph: warning: step {self.step_index}: rows rebuilt after removal lower "
+                      f"the stability limit to chi <= {st['chi_stable']:.4g}, below chi = "
+                      f"{st['chi']}", file=sys.stderr, flush=True)
 
     # --- the rate --------------------------------------------------------------------
     def rate(self, field, t, out):
@@ -356,6 +403,8 @@ class Simulation:
         self.t = t_new = self.step_index * dt
         wd = self.config.watchdog
         bad = _first_bad(self.field, self.label, n, wd.min_temperature, wd.max_temperature)
+        if self.comm.any(bad >= 0):  # stop before removal acts on the bad field
+            self._fail(bad)
         removed_now = 0
         t1 = _time.perf_counter()
         for update in self.updates:
@@ -367,12 +416,9 @@ class Simulation:
             for source in self.sources:
                 source.refresh()
             self.timers["refresh"] += _time.perf_counter() - t1
-        row = self._diagnostics(bad, absorbed, lost)
-        if row["n_bad"] > 0:
-            self._fail(bad)
-        return row
+        return self._diagnostics(absorbed, lost)
 
-    def _diagnostics(self, bad, absorbed, lost) -> dict:
+    def _diagnostics(self, absorbed, lost) -> dict:
         """Reduce this step's figures over ranks (one sum and one max) into a row."""
         n = self.particles.n_owned
         top = self.lattice.hi[2]
@@ -380,8 +426,8 @@ class Simulation:
                             self.particles.volume, self.particles.positions, self.ijk, n,
                             self.initial_temperature, top)
         (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
-        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen,
-                                    1.0 if bad >= 0 else 0.0, absorbed, lost])
+        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen, 0.0,
+                                    absorbed, lost])
         maxs = self.comm.max_array([max_t, -min_t, depth, rise])
         self.ledger.absorbed += float(sums[8])
         self.ledger.lost += float(sums[9])
@@ -416,7 +462,6 @@ class Simulation:
             "absorbed_power": float(sums[8]) / self.dt,
             "lost_power": float(sums[9]) / self.dt,
             "wall_time": 0.0,
-            "n_bad": int(sums[7]),
         }
 
     def _beam_radius(self) -> float:
@@ -507,6 +552,9 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
     a watchdog failure writes ``failure.json`` and ``fields_at_failure.npz`` first,
     then raises :class:`WatchdogError` on every rank.
     """
+    problem = comm.bcast(check_output_dir(config.output.dir) if comm.is_root else None)
+    if problem:
+        raise SetupError(problem)
     sim = Simulation(config, comm)
     out_dir = Path(config.output.dir) if config.output.dir else None
     if out_dir is not None and comm.is_root:
@@ -519,17 +567,17 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
     try:
         for _ in range(sim.steps):
             row = sim.step()
-            row.pop("n_bad")
             row["wall_time"] = _time.perf_counter() - t_loop
             series.append(row)
             if progress is not None:
                 progress(sim, row)
     except WatchdogError as exc:
         series.close()
-        fields = gather_fields(sim)
+        fields = gather_fields(sim)  # collective, like summarise: every rank calls both
+        summary = summarise(sim, series, _time.perf_counter() - t_loop)
         if out_dir is not None and comm.is_root:
             failure = {"error": str(exc), "step": sim.step_index, "time": sim.t,
-                       "summary": summarise(sim, series, _time.perf_counter() - t_loop)}
+                       "summary": summary}
             (out_dir / "failure.json").write_text(json.dumps(failure, indent=2, default=float))
             np.savez(out_dir / "fields_at_failure.npz", **fields)
         raise

@@ -35,7 +35,7 @@ def only(cfg: sheet.Sheet, **named) -> sheet.Sheet:
 
 
 def ierfc_solution(depth, t, q, material):
-    """``T0 + (2 q / k) sqrt(alpha t) ierfc(d / (2 sqrt(alpha t)))`` (validation.md, 3)."""
+    """``T0 + (2 q / k) sqrt(alpha t) ierfc(d / (2 sqrt(alpha t)))`` (the flat-plate case)."""
     k, alpha, t0 = material.conductivity, material.diffusivity, material.initial_temperature
     x = depth / (2.0 * math.sqrt(alpha * t))
     ierfc = np.exp(-x * x) / math.sqrt(math.pi) - x * erfc(x)

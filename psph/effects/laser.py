@@ -70,6 +70,7 @@ class LaserParams:
         checks.non_negative(s, self, "power", "start")
         checks.positive(s, self, "beam_radius", "end")
         checks.fraction(s, self, "absorptivity")
+        checks.finite(s, self, "offset_x", "offset_y")
         if not self.end > self.start:
             raise ValueError(
                 f"{s}.end = {self.end!r} s must be after {s}.start = {self.start!r} s"

@@ -87,4 +87,5 @@ class Removal:
             self.truncated |= affected
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
                         labels.is_surface(label[:n]) | self.truncated)
+        sim.check_stability(op.stability_bound(rows))
         return int(count)

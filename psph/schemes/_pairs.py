@@ -93,7 +93,8 @@ def pair_x(disp, q, h, kernel):
 def point_buffers(ptr, rows):
     """Buffers for :func:`row_points`: room for every neighbour and its images."""
     longest = int(np.max(ptr[1:][rows] - ptr[:-1][rows])) if len(rows) else 0
-    size = 8 * (longest + 1)
+    # each neighbour, and the particle itself, has at most 26 images (27 points with it)
+    size = 27 * (longest + 1)
     return np.empty((size, 3)), np.empty(size), np.empty(size, dtype=np.int64)
 
 
@@ -103,7 +104,12 @@ def row_points(pos, vol, i, ptr, col, mirror, lo, hi, radius, disp, pvol, slot):
     ``col``) and, with ``mirror``, its images in the box faces near ``i`` (same slot: an
     image carries ``T_j``), plus the images of ``i`` itself (slot -1: they carry
     ``T_i`` and so give no weight, but they do enter the moment matrices).
-    Fills ``disp`` (``x_i - x_point``) and ``pvol``; returns the number of points."""
+    Fills ``disp`` (``x_i - x_point``) and ``pvol``; returns the number of points.
+
+    A particle on a face is its own image there, at distance 0, so ``disp`` can hold
+    zeros: RKPM counts such a point as a second self term (the mirrored cloud has the
+    whole cell there); the schemes that divide by ``r`` skip it (it adds nothing to
+    their moments)."""
     near = np.zeros((3, 2), dtype=np.bool_)
     use = mirror and near_faces(pos, i, lo, hi, radius, near)
     images = np.empty((26, 3))

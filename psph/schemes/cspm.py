@@ -64,6 +64,8 @@ def _assemble(pos, vol, ptr, col, rows, h, kernel, improved, w, cond, mirror, lo
         npts = row_points(pos, vol, i, ptr, col, mirror, lo, hi, 2.0 * h, disp, pvol, slot)
         for pt in range(npts):
             x, r, dwr, d2w_ = pair_x(disp, pt, h, kernel)  # x = x_ij = -x_ji
+            if r == 0.0:
+                continue  # a face particle's own image
             V = pvol[pt]
             hessian_voigt(x, r, dwr, d2w_, hess)
             for q in range(6):

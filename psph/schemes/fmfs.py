@@ -55,6 +55,8 @@ def _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi, disp
         npts = row_points(pos, vol, i, ptr, col, mirror, lo, hi, 2.0 * h, disp, pvol, slot)
         for pt in range(npts):
             x, r, dwr, _ = pair_x(disp, pt, h, kernel)
+            if r == 0.0:
+                continue  # a face particle's own image
             V = pvol[pt]
             wp = dwr * r  # W'
             inv_r = 1.0 / r
@@ -101,6 +103,8 @@ def _assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi, disp
             w[k] = 0.0
         for pt in range(npts):
             x, r, dwr, _ = pair_x(disp, pt, h, kernel)
+            if r == 0.0:
+                continue
             # beta = W' e^T G e = (W'/r) x^T G x / r
             xgx = 0.0
             for a in range(3):
