@@ -426,11 +426,11 @@ class Simulation:
                             self.particles.volume, self.particles.positions, self.ijk, n,
                             self.initial_temperature, top)
         (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
-        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen, 0.0,
+        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen,
                                     absorbed, lost])
         maxs = self.comm.max_array([max_t, -min_t, depth, rise])
-        self.ledger.absorbed += float(sums[8])
-        self.ledger.lost += float(sums[9])
+        self.ledger.absorbed += float(sums[7])
+        self.ledger.lost += float(sums[8])
         lat = self.lattice
         cylinder = math.pi * self._beam_radius() ** 2 * (lat.hi[2] - lat.lo[2])
         full = sums[6] > 0
@@ -459,8 +459,8 @@ class Simulation:
             "removed_energy": self.ledger.removed,
             "residual": self.ledger.residual(stored),
             "relative_residual": self.ledger.relative_residual(stored),
-            "absorbed_power": float(sums[8]) / self.dt,
-            "lost_power": float(sums[9]) / self.dt,
+            "absorbed_power": float(sums[7]) / self.dt,
+            "lost_power": float(sums[8]) / self.dt,
             "wall_time": 0.0,
         }
 
