@@ -22,10 +22,12 @@ def load(name_or_path: str, overrides=()) -> _scene.Scene:
     return _scene.load(name_or_path, overrides)
 
 
-def run(scene, comm=None, keep_fields: bool = False, out: str | None = None) -> dict:
+def run(scene, comm=None, keep_fields: bool = False, out: str | None = None,
+        progress=False) -> dict:
     """Run a :class:`psph.scene.Scene` (or a bare case configuration).
 
-    ``out`` overrides the scene's output directory (``""`` writes nothing). Returns the
+    ``out`` overrides the scene's output directory (``""`` writes nothing); ``progress``
+    shows a progress bar on the root rank (None: only on a terminal). Returns the
     case's result: for a sheet ``{"summary", "series", "fields"}``, for the Gaussian
     pulse its result dict.
     """
@@ -39,4 +41,4 @@ def run(scene, comm=None, keep_fields: bool = False, out: str | None = None) -> 
         return gaussian_pulse.run(config, comm, keep_field=keep_fields)
     if out is not None:
         config = replace(config, output=replace(config.output, dir=out))
-    return sheet.run(config, comm, keep_fields=keep_fields)
+    return sheet.run(config, comm, keep_fields=keep_fields, progress=progress)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import tempfile
 import time as _time
 from collections import defaultdict
@@ -37,6 +36,7 @@ from psph.effects.removal import RemovalParams
 from psph.integrate import INTEGRATORS, diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import KERNELS, SUPPORT_FACTOR
 from psph.lattice import Lattice
+from psph.log import logger
 from psph.neighbors import build_neighbor_list
 from psph.operator import DEFAULT_COND_LIMIT, assemble_operator
 from psph.parallel import distribute_lattice
@@ -163,6 +163,10 @@ class Output:
 
     dir: str = ""
     fields: bool = True  # write the final fields (fields.npz)
+    interval: float = 0.0  # s between HDF5 snapshots (fields/*.h5 + fields.xdmf); 0: none
+
+    def __post_init__(self):
+        checks.non_negative("output", self, "interval")
 
 
 @dataclass(frozen=True)
@@ -361,10 +365,10 @@ class Simulation:
         st["chi_stable"] = limit / (bound * self.dx**2)
         if st["chi"] > st["chi_stable"] and "unstable_from_step" not in st:
             st["unstable_from_step"] = self.step_index
-            if self.comm.is_root:
-                print(f"psph: warning: step {self.step_index}: rows rebuilt after removal lower "
-                      f"the stability limit to chi <= {st['chi_stable']:.4g}, below chi = "
-                      f"{st['chi']}", file=sys.stderr, flush=True)
+            if self.comm.is_root:  # the same on every rank: say it once
+                logger(self.comm).warning(
+                    f"step {self.step_index}: rows rebuilt after removal lower the stability "
+                    f"limit to chi <= {st['chi_stable']:.4g}, below chi = {st['chi']}")
 
     # --- the rate --------------------------------------------------------------------
     def rate(self, field, t, out):
@@ -545,6 +549,8 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
     """Set up and run ``config`` on ``comm``; every rank returns the same result.
 
     Returns ``{"summary": dict, "series": list of rows, "fields": dict or None}``;
+    ``progress``: a callable ``(sim, row)`` called after every step, or True / False /
+    None for the root rank's progress bar (None: on when stderr is a terminal).
     ``fields`` (gathered by global id, on the root rank only) holds ``gid``,
     ``position``, ``temperature``, ``label`` and ``removed_time`` when ``keep_fields``
     is set or the scene writes fields. With ``config.output.dir`` set, the root rank
@@ -562,16 +568,29 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
         (out_dir / "scene.json").write_text(json.dumps(scene_dict(config), indent=2))
     series = TimeSeries(out_dir / "diagnostics.csv" if out_dir is not None and comm.is_root
                         else None)
+    snapshots = None
+    if out_dir is not None and config.output.interval > 0:
+        from psph.io.series import SnapshotSeries
+
+        snapshots = SnapshotSeries(out_dir, comm, config.output.interval)
+        snapshots.after_step(sim)
+    if not callable(progress):
+        from psph.progress import ProgressBar
+
+        progress = ProgressBar(comm, sim.steps, progress)
     comm.barrier()
     t_loop = _time.perf_counter()
     try:
-        for _ in range(sim.steps):
+        for n in range(sim.steps):
             row = sim.step()
             row["wall_time"] = _time.perf_counter() - t_loop
             series.append(row)
+            if snapshots is not None:
+                snapshots.after_step(sim, final=n == sim.steps - 1)
             if progress is not None:
                 progress(sim, row)
     except WatchdogError as exc:
+        getattr(progress, "close", lambda: None)()
         series.close()
         fields = gather_fields(sim)  # collective, like summarise: every rank calls both
         summary = summarise(sim, series, _time.perf_counter() - t_loop)
@@ -581,6 +600,7 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
             (out_dir / "failure.json").write_text(json.dumps(failure, indent=2, default=float))
             np.savez(out_dir / "fields_at_failure.npz", **fields)
         raise
+    getattr(progress, "close", lambda: None)()
     comm.barrier()
     loop_time = _time.perf_counter() - t_loop
     series.close()

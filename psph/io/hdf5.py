@@ -1,0 +1,119 @@
+"""Collective HDF5 snapshots of a sheet run, written with h5py's ``mpio`` driver.
+
+One file per output time, ``fields/step_NNNNNN.h5``: every rank writes its own live
+particles into one contiguous block of rows (rank order), with
+
+- ``position`` (N, 3), ``temperature`` (N,), ``label`` (N,), ``rank`` (N,), ``gid`` (N,),
+  ``connectivity`` (N, 1) (the row index, for XDMF's Polyvertex topology);
+- ``removed/gid``, ``removed/position``, ``removed/time``: every particle removed so far;
+- attributes ``time``, ``step``, ``particles``, ``removed``.
+
+Two pitfalls of collective writes are handled here (``environment.md``):
+
+- a rank with nothing to write (its slab can melt away) still takes part in every
+  collective call, with an empty selection through the low-level API, because a
+  zero-length write through the high-level API can hang (h5py issue 965);
+- one MPI-IO call moves at most ``MAX_BYTES_PER_CALL`` bytes per rank (MPI-IO counts
+  are 32-bit: 2 GB), so large blocks go in several calls, the same number on every rank.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from psph import labels
+
+MAX_BYTES_PER_CALL = 1 << 30
+
+
+def snapshot_path(directory, step: int) -> Path:
+    return Path(directory) / "fields" / f"step_{step:06d}.h5"
+
+
+def write_snapshot(directory, comm, sim) -> dict:
+    """Write the live and removed particles of ``sim`` at its current step (collective).
+
+    Returns ``{"path", "time", "step", "particles", "removed"}`` (the same on every rank).
+    """
+    n = sim.particles.n_owned
+    label = sim.label[:n]
+    live = np.flatnonzero(label != labels.REMOVED)
+    gone = np.flatnonzero(label == labels.REMOVED)
+    counts = np.array(comm.allgather((live.size, gone.size)), dtype=np.int64)
+    live_start = int(counts[: comm.rank, 0].sum())
+    gone_start = int(counts[: comm.rank, 1].sum())
+    n_live, n_gone = (int(v) for v in counts.sum(axis=0))
+    path = snapshot_path(directory, sim.step_index)
+    if comm.is_root:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+    gid = sim.particles.gid[:n]
+    pos = sim.particles.positions[:n]
+    with h5py.File(path, "w", driver="mpio", comm=comm.comm) as f:
+        for key, value in (("time", sim.t), ("step", sim.step_index), ("particles", n_live),
+                           ("removed", n_gone)):
+            f.attrs[key] = value
+        blocks = {
+            "position": (pos[live], n_live, live_start),
+            "temperature": (sim.field[:n][live], n_live, live_start),
+            "label": (label[live], n_live, live_start),
+            "rank": (np.full(live.size, comm.rank, dtype=np.int32), n_live, live_start),
+            "gid": (gid[live], n_live, live_start),
+            "connectivity": (np.arange(live_start, live_start + live.size, dtype=np.int64)
+                             .reshape(-1, 1), n_live, live_start),
+            "removed/gid": (gid[gone], n_gone, gone_start),
+            "removed/position": (pos[gone], n_gone, gone_start),
+            "removed/time": (sim.removed_time[gone], n_gone, gone_start),
+        }
+        for name, (data, total, start) in blocks.items():
+            data = np.ascontiguousarray(data)
+            dset = f.create_dataset(name, shape=(total,) + data.shape[1:], dtype=data.dtype)
+            write_rows(comm, dset, start, data)
+    return {"path": str(path), "time": sim.t, "step": sim.step_index, "particles": n_live,
+            "removed": n_gone}
+
+
+def write_rows(comm, dset, start: int, data: np.ndarray):
+    """Collectively write ``data`` into rows ``start:start + len(data)`` of ``dset``.
+
+    Every rank makes the same number of calls; a rank whose share is exhausted (or
+    empty) selects nothing in the file and in memory.
+    """
+    row_bytes = max(1, data.itemsize * int(np.prod(data.shape[1:], dtype=np.int64)))
+    rows_per_call = max(1, MAX_BYTES_PER_CALL // row_bytes)
+    calls = comm.max(-(-len(data) // rows_per_call))
+    dxpl = h5py.h5p.create(h5py.h5p.DATASET_XFER)
+    dxpl.set_dxpl_mpio(h5py.h5fd.MPIO_COLLECTIVE)
+    for call in range(calls):
+        lo = call * rows_per_call
+        hi = min(len(data), lo + rows_per_call)
+        fspace = dset.id.get_space()
+        if hi > lo:
+            block = np.ascontiguousarray(data[lo:hi])
+            count = (hi - lo,) + data.shape[1:]
+            fspace.select_hyperslab((start + lo,) + (0,) * (data.ndim - 1), count)
+            mspace = h5py.h5s.create_simple(count)
+        else:
+            block = np.empty((1,) + data.shape[1:], dtype=data.dtype)
+            fspace.select_none()
+            mspace = h5py.h5s.create_simple(block.shape)
+            mspace.select_none()
+        dset.id.write(mspace, fspace, block, dxpl=dxpl)
+
+
+def read_snapshot(path) -> dict:
+    """A snapshot's datasets and attributes (serial read), sorted by global id; the
+    removed particles' datasets are under ``"removed_particles"``."""
+    with h5py.File(path, "r") as f:
+        out = {k: f[k][()] for k in ("position", "temperature", "label", "rank", "gid")}
+        removed = {k: f["removed"][k][()] for k in ("gid", "position", "time")}
+        attrs = dict(f.attrs)
+    order = np.argsort(out["gid"], kind="stable")
+    out = {k: v[order] for k, v in out.items()}
+    order = np.argsort(removed["gid"], kind="stable")
+    out["removed_particles"] = {k: v[order] for k, v in removed.items()}
+    out.update(attrs)  # time, step, particles, removed (counts)
+    return out

@@ -1,0 +1,114 @@
+"""HDF5 snapshots and the XDMF series: what is written is what was computed.
+
+Given a short laser run with snapshots, when the files are read back, then every
+snapshot holds the live particles with their fields, the counts match the diagnostics,
+and the XDMF lists every step with its own count. Under ``mpirun -n 3`` a rank whose
+slab melts away keeps writing (empty) without a hang.
+"""
+
+import glob
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import psph
+from psph.io import hdf5
+from psph.io.hdf5 import read_snapshot
+from psph.parallel import world
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def short_run(tmp_path, comm, *extra):
+    scene = psph.load("laser_27k", ["time.end=30e-6", "effects.laser.end=30e-6",
+                                    "numerics.scheme=PSE", "output.interval=10e-6", *extra])
+    return psph.run(scene, comm, keep_fields=True, out=str(tmp_path))
+
+
+def test_snapshots_and_xdmf_match_the_run(tmp_path):
+    comm = world().split(world().rank)
+    result = short_run(tmp_path, comm)
+    steps = {r["step"]: r for r in result["series"]}
+    paths = sorted(glob.glob(str(tmp_path / "fields" / "step_*.h5")))
+    assert len(paths) == 4  # t = 0, 10, 20, 30 us (steps 0, 9, 18, 26), the last not twice
+    grids = ET.parse(tmp_path / "fields.xdmf").getroot().find("Domain/Grid").findall("Grid")
+    assert len(grids) == len(paths)
+    for path, grid in zip(paths, grids):
+        snap = read_snapshot(path)
+        n = int(grid.find("Topology").get("NumberOfElements"))
+        assert n == snap["particles"] == snap["temperature"].size
+        assert float(grid.find("Time").get("Value")) == snap["time"]
+        if snap["step"] in steps:
+            row = steps[snap["step"]]
+            assert n == row["n_interior"] + row["n_wall"] + row["n_surface"]
+            assert snap["removed"] == row["n_removed"]
+    f = result["fields"]
+    last = read_snapshot(paths[-1])
+    alive = f["label"] != 3
+    np.testing.assert_array_equal(last["gid"], f["gid"][alive])
+    np.testing.assert_array_equal(last["temperature"], f["temperature"][alive])
+    np.testing.assert_array_equal(last["position"], f["position"][alive])
+    np.testing.assert_array_equal(last["removed_particles"]["gid"], f["gid"][~alive])
+    np.testing.assert_array_equal(last["removed_particles"]["time"], f["removed_time"][~alive])
+    assert last["removed"] > 0
+
+
+def test_large_blocks_are_written_in_several_calls(tmp_path, monkeypatch):
+    comm = world().split(world().rank)
+    monkeypatch.setattr(hdf5, "MAX_BYTES_PER_CALL", 1000)  # ~40 rows of positions per call
+    result = short_run(tmp_path, comm, "time.end=5e-6", "effects.laser.end=5e-6")
+    last = read_snapshot(sorted(glob.glob(str(tmp_path / "fields" / "step_*.h5")))[-1])
+    alive = result["fields"]["label"] != 3
+    np.testing.assert_array_equal(last["position"], result["fields"]["position"][alive])
+
+
+def test_a_rank_whose_slab_melts_away_keeps_writing(tmp_path):
+    env = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
+    import os
+
+    proc = subprocess.run(
+        ["mpirun", "-n", "3", sys.executable, str(ROOT / "tests" / "probes" / "probe_empty_rank.py"),
+         str(tmp_path / "o")], capture_output=True, text=True, timeout=300,
+        env={**os.environ, **env}, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    emptied = [s for s in report["snapshots"] if s["live_per_rank"][1] == 0]
+    assert len(emptied) >= 3  # several snapshots written with rank 1 empty
+    assert all(s["live_per_rank"][0] > 0 and s["live_per_rank"][2] > 0 for s in emptied)
+    assert report["counts_match"] and report["final_matches"]
+
+
+@pytest.mark.mpi
+def test_snapshots_under_mpi_match_one_rank(tmp_path_factory, comm):
+    out = comm.bcast(str(tmp_path_factory.mktemp("mpi_snap")) if comm.is_root else None)
+    many = short_run(Path(out) / "many", comm)
+    ok = True
+    if comm.is_root:
+        last = read_snapshot(sorted(glob.glob(f"{out}/many/fields/step_*.h5"))[-1])
+        f = many["fields"]
+        alive = f["label"] != 3
+        ok = (np.array_equal(last["gid"], f["gid"][alive])
+              and np.array_equal(last["temperature"], f["temperature"][alive])
+              and set(np.unique(last["rank"]).tolist()) == set(range(comm.size)))
+    assert comm.all(ok)
+
+
+def test_vtu_export_round_trips(tmp_path):
+    import meshio
+
+    from psph.io.vtu import export_vtu
+
+    comm = world().split(world().rank)
+    short_run(tmp_path, comm, "time.end=5e-6", "effects.laser.end=5e-6")
+    h5 = sorted(glob.glob(str(tmp_path / "fields" / "step_*.h5")))[-1]
+    snap = read_snapshot(h5)
+    mesh = meshio.read(export_vtu(h5, tmp_path / "last.vtu"))
+    order = np.argsort(mesh.point_data["gid"])
+    np.testing.assert_array_equal(mesh.points[order], snap["position"])
+    np.testing.assert_array_equal(mesh.point_data["temperature"][order], snap["temperature"])
