@@ -38,6 +38,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scene value (repeatable), e.g. effects.laser.power=50")
     p.add_argument("--out", help="output directory (sets output.dir)")
+    p.add_argument("--restart", metavar="DIR",
+                   help="continue the run whose output directory is DIR from its last "
+                        "checkpoint (same number of ranks)")
     p.add_argument("--scheme", help="BSH, PSE, RKPM, CSPM, ICSPM or FMFS")
     p.add_argument("--kernel", help="cubic_spline or wendland_quintic")
     p.add_argument("--h-over-dx", dest="h_over_dx", help="smoothing length in units of dx")
@@ -85,8 +88,12 @@ def main(argv=None) -> int:
     comm = world()
     error = None
     scene = None
+    restart = None
     try:
-        scene = _load(args, scenes)
+        if args.restart:
+            scene, restart = _load_restart(args, scenes)
+        else:
+            scene = _load(args, scenes)
         if scene.case == "sheet" and comm.is_root:
             from psph.cases.sheet import check_output_dir
 
@@ -99,7 +106,7 @@ def main(argv=None) -> int:
         return _fail(comm, errors[0], EXIT_BAD_INPUT)
     if scene.case == "gaussian_pulse":
         return _run_pulse(scene, args, comm)
-    return _run_sheet(scene, args, comm)
+    return _run_sheet(scene, args, comm, restart)
 
 
 def _fail(comm, message, code) -> int:
@@ -122,7 +129,21 @@ def _run_pulse(scene, args, comm) -> int:
     return 0
 
 
-def _run_sheet(scene, args, comm) -> int:
+def _load_restart(args, scenes):
+    """The scene stored in DIR's last checkpoint, writing on into DIR."""
+    from psph.io import checkpoint
+
+    path = checkpoint.latest_checkpoint(args.restart)
+    if path is None or not (path / "state.json").exists():
+        raise scenes.SceneError(f"--restart {args.restart!r}: no complete checkpoint there "
+                                f"(expected {checkpoint.checkpoint_dir(args.restart)}/latest)")
+    state = checkpoint.read_state(path)
+    sections = state["scene"]
+    sections["output"]["dir"] = str(args.restart)
+    return scenes.sheet_from_dict(sections, source=str(path)), path
+
+
+def _run_sheet(scene, args, comm, restart=None) -> int:
     from dataclasses import replace
 
     from psph.cases import sheet
@@ -142,7 +163,7 @@ def _run_sheet(scene, args, comm) -> int:
                   f"{', '.join(e.name for e in sim.effects) or 'none'}")
         return 0
     try:
-        result = sheet.run(replace(config), comm)
+        result = sheet.run(replace(config), comm, restart=restart)
     except sheet.SetupError as exc:
         return _fail(comm, str(exc), EXIT_BAD_INPUT)
     except sheet.WatchdogError as exc:

@@ -129,6 +129,14 @@ def parse(data: dict, source: str = "<scene>") -> Scene:
     return Scene(case, config, source)
 
 
+def sheet_from_dict(sections: dict, source: str = "<checkpoint>") -> Scene:
+    """A sheet scene from its plain-data form (``dataclasses.asdict`` of the config, as
+    checkpoints store it), validated like a scene file."""
+    data = {k: dict(v) for k, v in sections.items() if k != "effects"}
+    data["effects"] = {k: v for k, v in sections.get("effects", {}).items() if v is not None}
+    return parse({"schema_version": SCHEMA_VERSION, "case": "sheet", **data}, source=source)
+
+
 def _parse_flat(case, data, source):
     cls, sections = FLAT_CASES[case]
     types = {f.name: f.type for f in fields(cls)}

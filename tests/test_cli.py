@@ -191,3 +191,8 @@ def test_overrides_can_complete_a_scene(tmp_path):
     proc = psph(str(scene_file), "--check", "--set", "domain.dx=5e-6")
     assert proc.returncode == 0, proc.stderr
     assert "valid sheet scene; 125 particles" in proc.stdout
+
+
+def test_restart_without_a_checkpoint_is_bad_input(tmp_path):
+    proc = psph("--restart", str(tmp_path))
+    assert proc.returncode == 2 and "no complete checkpoint there" in proc.stderr

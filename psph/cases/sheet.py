@@ -164,9 +164,10 @@ class Output:
     dir: str = ""
     fields: bool = True  # write the final fields (fields.npz)
     interval: float = 0.0  # s between HDF5 snapshots (fields/*.h5 + fields.xdmf); 0: none
+    checkpoint_every: int = 0  # steps between checkpoints (checkpoints/); 0: none
 
     def __post_init__(self):
-        checks.non_negative("output", self, "interval")
+        checks.non_negative("output", self, "interval", "checkpoint_every")
 
 
 @dataclass(frozen=True)
@@ -545,10 +546,12 @@ def _statistics(field, previous, label, heat_capacity, volume, positions, ijk, n
 
 
 # --- a whole run ----------------------------------------------------------------------
-def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
+def run(config: Sheet, comm, keep_fields: bool = False, progress=None, restart=None) -> dict:
     """Set up and run ``config`` on ``comm``; every rank returns the same result.
 
     Returns ``{"summary": dict, "series": list of rows, "fields": dict or None}``;
+    ``restart``: a checkpoint directory (``psph.io.checkpoint``) to continue from; the
+    run then goes on from its step, on the same number of ranks.
     ``progress``: a callable ``(sim, row)`` called after every step, or True / False /
     None for the root rank's progress bar (None: on when stderr is a terminal).
     ``fields`` (gathered by global id, on the root rank only) holds ``gid``,
@@ -562,18 +565,31 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
     if problem:
         raise SetupError(problem)
     sim = Simulation(config, comm)
+    state = None
+    if restart is not None:
+        from psph.io import checkpoint
+
+        state = checkpoint.read_state(restart)
+        checkpoint.restore(sim, restart, state)
     out_dir = Path(config.output.dir) if config.output.dir else None
     if out_dir is not None and comm.is_root:
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "scene.json").write_text(json.dumps(scene_dict(config), indent=2))
     series = TimeSeries(out_dir / "diagnostics.csv" if out_dir is not None and comm.is_root
                         else None)
+    for row in (state or {}).get("rows", []):
+        series.append(row)
     snapshots = None
     if out_dir is not None and config.output.interval > 0:
         from psph.io.series import SnapshotSeries
 
         snapshots = SnapshotSeries(out_dir, comm, config.output.interval)
-        snapshots.after_step(sim)
+        if state is not None and state["snapshots"] is not None:
+            snapshots.written = state["snapshots"]["written"]
+            snapshots.next_time = state["snapshots"]["next_time"]
+        else:
+            snapshots.after_step(sim)
+    every = config.output.checkpoint_every if out_dir is not None else 0
     if not callable(progress):
         from psph.progress import ProgressBar
 
@@ -581,12 +597,16 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None) -> dict:
     comm.barrier()
     t_loop = _time.perf_counter()
     try:
-        for n in range(sim.steps):
+        for n in range(sim.step_index, sim.steps):
             row = sim.step()
             row["wall_time"] = _time.perf_counter() - t_loop
             series.append(row)
             if snapshots is not None:
                 snapshots.after_step(sim, final=n == sim.steps - 1)
+            if every and sim.step_index % every == 0 and sim.step_index < sim.steps:
+                from psph.io.checkpoint import write_checkpoint
+
+                write_checkpoint(out_dir, sim, series.rows, snapshots)
             if progress is not None:
                 progress(sim, row)
     except WatchdogError as exc:
