@@ -303,6 +303,7 @@ class Simulation:
         self.removed_time = np.full(n, np.nan)
         self.removed_temperature = np.full(n, np.nan)
         self.ledger = EnergyLedger()
+        self.changed = np.zeros(n, dtype=np.bool_)  # owned rows whose support changed
         self.integrator = make_integrator(num.integrator, n, p.n_local)
         self.effects = effects.build(config.effects.named(), self)
         self.sources = [e for e in self.effects if e.kind == "source"]
@@ -419,7 +420,8 @@ class Simulation:
             t1 = t2
         if removed_now:
             for source in self.sources:
-                source.refresh()
+                source.refresh(self.changed)
+            self.changed[:] = False
             self.timers["refresh"] += _time.perf_counter() - t1
         return self._diagnostics(absorbed, lost)
 

@@ -110,6 +110,7 @@ class Laser:
         self.normal_z = np.zeros(0)
         self.grid = labels.LabelGrid(sim.ijk)
         self.offsets = labels.lattice_offsets(sim.operator.h * SUPPORT_FACTOR / lattice.dx)
+        self._normal_z = np.full(n, np.nan)
         self.refresh()
 
     def intensity(self, positions) -> np.ndarray:
@@ -120,8 +121,13 @@ class Laser:
         r2 = (positions[:, 0] - self.axis_x) ** 2 + (positions[:, 1] - self.axis_y) ** 2
         return p.peak_intensity * np.exp(-2.0 * r2 / p.beam_radius**2)
 
-    def refresh(self):
-        """Find the absorbers and their power after the labels changed."""
+    def refresh(self, changed=None):
+        """Find the absorbers and their power after the labels changed.
+
+        ``changed`` (bool over owned particles) marks the particles whose support saw a
+        label change since the last refresh; only their normals are recomputed (a
+        normal depends only on the labels in its support). None recomputes all.
+        """
         sim = self.sim
         n = sim.particles.n_owned
         label = sim.label
@@ -131,8 +137,14 @@ class Laser:
             rows = rows[labels.is_surface(label[rows])]
         else:
             rows = np.flatnonzero(labels.is_surface(label[:n]))
-        normal = self.normals(rows)
-        nz = normal[:, 2]
+        if changed is None:
+            self._normal_z = np.full(n, np.nan)
+        else:
+            self._normal_z[changed] = np.nan
+        need = rows[np.isnan(self._normal_z[rows])]
+        if need.size:
+            self._normal_z[need] = self.normals(need)[:, 2]
+        nz = self._normal_z[rows]
         keep = nz > 0.0
         rows, nz = rows[keep], nz[keep]
         factor = nz if self.params.normal_factor == "nz" else np.ones_like(nz)

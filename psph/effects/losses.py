@@ -28,7 +28,7 @@ class _SurfaceLoss:
         self.box_area = sim.lattice.face_areas(sim.particles.gid[:n])
         self.refresh()
 
-    def refresh(self):
+    def refresh(self, changed=None):
         sim = self.sim
         n = sim.particles.n_owned
         self.index = np.flatnonzero(labels.is_surface(sim.label[:n]))

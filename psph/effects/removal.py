@@ -41,20 +41,38 @@ class Removal:
         # PSE by default) instead of the interior scheme, see numerics.truncated_rows
         self.truncated = np.zeros(sim.particles.n_owned, dtype=np.bool_)
         self.truncate_to_surface = sim.config.numerics.truncated_rows == "surface_scheme"
+        self._ghost_rows = self._ghost_to_rows(sim.operator, sim.particles.n_owned,
+                                               sim.particles.n_local)
 
     def _rows_to_check(self, gone):
         """Owned rows that may see a molten particle: the neighbours of the owned molten
-        ones (neighbour lists are symmetric), plus the rows a peer's ghosts can reach
-        (the halo's send lists) when that peer has molten particles."""
+        ones (neighbour lists are symmetric), plus the owned rows that list a molten
+        ghost (from the set-up's ghost-to-row map, a superset of the current lists)."""
         sim = self.sim
         op = sim.operator
         n = sim.particles.n_owned
-        rows = [labels.neighbours_of(op.ptr, op.end, op.col, gone, n)]
-        halo = sim.halo
-        for peer in halo.peers:
-            if self.molten[halo.recv_slice[peer]].any():
-                rows.append(halo.send_index[peer])
-        return np.unique(np.concatenate(rows)) if len(rows) > 1 else rows[0]
+        rows = labels.neighbours_of(op.ptr, op.end, op.col, gone, n)
+        ghosts = np.flatnonzero(self.molten[n:])
+        if ghosts.size == 0:
+            return rows
+        ptr, owners = self._ghost_rows
+        lists = [owners[ptr[g] : ptr[g + 1]] for g in ghosts]
+        return np.unique(np.concatenate([rows, *lists]))
+
+    @staticmethod
+    def _ghost_to_rows(op, n_owned, n_local):
+        """For each ghost, the owned rows whose neighbour list contains it (CSR)."""
+        lengths = op.end - op.ptr[:-1]
+        first = np.cumsum(lengths) - lengths
+        slots = np.repeat(op.ptr[:-1] - first, lengths) + np.arange(int(lengths.sum()))
+        owner = np.repeat(np.arange(op.n_rows), lengths)
+        cols = op.col[slots].astype(np.int64)
+        is_ghost = cols >= n_owned
+        g, o = cols[is_ghost] - n_owned, owner[is_ghost]
+        order = np.argsort(g, kind="stable")
+        ptr = np.zeros(n_local - n_owned + 1, dtype=np.int64)
+        np.cumsum(np.bincount(g, minlength=n_local - n_owned), out=ptr[1:])
+        return ptr, o[order]
 
     def after_step(self, field, t) -> int:
         """Apply the four steps at time ``t`` (end of the step); return the global
@@ -83,6 +101,7 @@ class Removal:
         sim.halo.update(label)
         alive = label != labels.REMOVED
         rows = np.flatnonzero(affected | melt)
+        sim.changed |= affected | melt  # for the sources' refresh
         if self.truncate_to_surface:
             self.truncated |= affected
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
