@@ -112,3 +112,15 @@ def test_vtu_export_round_trips(tmp_path):
     order = np.argsort(mesh.point_data["gid"])
     np.testing.assert_array_equal(mesh.points[order], snap["position"])
     np.testing.assert_array_equal(mesh.point_data["temperature"][order], snap["temperature"])
+
+
+@pytest.mark.parametrize("colour", ["temperature", "label", "nz"])
+def test_render_snapshot_draws_the_cut(tmp_path, colour):
+    comm = world().split(world().rank)
+    short_run(tmp_path / "o", comm, "time.end=20e-6", "effects.laser.end=20e-6")
+    png = tmp_path / f"{colour}.png"
+    proc = subprocess.run([sys.executable, str(ROOT / "run" / "render_snapshot.py"),
+                           str(tmp_path / "o"), "--color", colour, "--frames", "3",
+                           "--png", str(png)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert png.stat().st_size > 10_000
