@@ -1,13 +1,15 @@
 """Render HDF5 snapshots of a laser run with matplotlib: a cut through the beam axis.
 
     .venv/bin/python run/render_snapshot.py OUT_DIR [--color temperature|label|nz]
-        [--steps N N ...] [--frames K] [--png FILE]
+        [--frames K] [--png FILE]
+    .venv/bin/python run/render_snapshot.py OUT_DIR OUT_DIR ... --png FILE
 
 Shows the lattice plane through the beam axis (x-z, half of the sheet on each side of
 the axis, like the seed's figures 2 and 11), with removed particles left out, coloured
 by temperature, by label, or by the z-component of the void colour-function normal of
 the surface particles (recomputed from the labels). ``--frames K`` draws K snapshots
-side by side at evenly spaced times (the seed's figure 11 has six).
+side by side at evenly spaced times (the seed's figure 11 has six). Several OUT_DIRs
+draw the last snapshot of each side by side (the seed's figure 10 compares resolutions).
 """
 
 from __future__ import annotations
@@ -85,14 +87,14 @@ def draw(ax, config, snap, colour, vmax=None):
     ax.set_aspect("equal")
     ax.set_xlim(lattice.lo[0] * 1e6 - 2, lattice.hi[0] * 1e6 + 2)
     ax.set_ylim(lattice.lo[2] * 1e6 - 2, lattice.hi[2] * 1e6 + 2)
-    ax.set_title(f"t = {snap['time'] * 1e6:.1f} us", fontsize=9)
+    ax.set_title(f"t = {snap['time'] * 1e6:.1f} us, {lattice.size:,} particles", fontsize=8)
     ax.set_xlabel("x (um)")
     return im
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("out_dir")
+    p.add_argument("out_dir", nargs="+")
     p.add_argument("--color", default="temperature", choices=("temperature", "label", "nz"))
     p.add_argument("--frames", type=int, default=1)
     p.add_argument("--png")
@@ -102,18 +104,22 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    config, paths = load_run(args.out_dir)
-    picks = np.unique(np.linspace(0, len(paths) - 1, args.frames).round().astype(int))
-    fig, axes = plt.subplots(1, len(picks), figsize=(2.4 * len(picks) + 1.2, 4.0),
+    if len(args.out_dir) == 1:
+        config, paths = load_run(args.out_dir[0])
+        picks = np.unique(np.linspace(0, len(paths) - 1, args.frames).round().astype(int))
+        frames = [(config, paths[k]) for k in picks]
+    else:
+        frames = [(c, p[-1]) for c, p in map(load_run, args.out_dir)]
+    fig, axes = plt.subplots(1, len(frames), figsize=(2.4 * len(frames) + 1.2, 4.0),
                              squeeze=False, sharey=True)
     im = None
-    for ax, k in zip(axes[0], picks):
-        im = draw(ax, config, read_snapshot(paths[k]), args.color)
+    for ax, (config, path) in zip(axes[0], frames):
+        im = draw(ax, config, read_snapshot(path), args.color)
     axes[0][0].set_ylabel("z (um)")
     if args.color != "label" and im is not None:
         fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8,
                      label="T (K)" if args.color == "temperature" else "n_z")
-    png = args.png or str(Path(args.out_dir) / f"cut_{args.color}.png")
+    png = args.png or str(Path(args.out_dir[0]) / f"cut_{args.color}.png")
     fig.savefig(png, dpi=130, bbox_inches="tight")
     print(png)
 
