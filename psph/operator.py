@@ -60,6 +60,10 @@ class LaplacianOperator:
     def nnz(self) -> int:
         return int(np.sum(self.end - self.ptr[:-1]))
 
+    def entries(self):
+        """``(slots, rows)``: the used positions in ``col``/``val`` and their rows."""
+        return concatenated_ranges(self.ptr[:-1], self.end)
+
     @property
     def fallback_rows(self) -> np.ndarray:
         return np.flatnonzero(self.fallback)
@@ -226,10 +230,17 @@ def _blend_pse(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
     w[used] = (1.0 - theta) * w[used] + theta * w_pse[used]
 
 
+def concatenated_ranges(starts, stops):
+    """``concatenate([arange(a, b) for a, b in zip(starts, stops)])``, vectorised, with
+    the index of the range each element came from: ``(values, owner)``."""
+    lengths = np.asarray(stops) - np.asarray(starts)
+    first = np.cumsum(lengths) - lengths
+    values = np.repeat(np.asarray(starts) - first, lengths) + np.arange(int(lengths.sum()))
+    return values, np.repeat(np.arange(lengths.shape[0]), lengths)
+
+
 def _slots(ptr, rows):
-    lengths = ptr[rows + 1] - ptr[rows]
-    starts = np.repeat(ptr[rows], lengths)
-    return starts + np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    return concatenated_ranges(ptr[rows], ptr[rows + 1])[0]
 
 
 def _compact(ptr, col, active_rows):

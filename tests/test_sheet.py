@@ -113,16 +113,12 @@ def test_one_particle_reaching_the_melting_point(rule):
     assert (sim.label[expected] == labels.SURFACE).all()
     assert sim.removed_time[centre] == pytest.approx(sim.dt)
     # no row reads the removed particle any more ...
-    assert not np.any(sim.operator.col[_used_slots(sim.operator)] == centre)
+    assert not np.any(sim.operator.col[sim.operator.entries()[0]] == centre)
     # ... so poisoning it changes nothing
     sim.field[centre] = np.nan
     sim.step()
     live = sim.label != labels.REMOVED
     assert np.isfinite(sim.field[live]).all()
-
-
-def _used_slots(op):
-    return np.concatenate([np.arange(op.ptr[i], op.end[i]) for i in range(op.n_rows)])
 
 
 # --- watchdog -------------------------------------------------------------------------

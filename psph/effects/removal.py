@@ -62,10 +62,7 @@ class Removal:
     @staticmethod
     def _ghost_to_rows(op, n_owned, n_local):
         """For each ghost, the owned rows whose neighbour list contains it (CSR)."""
-        lengths = op.end - op.ptr[:-1]
-        first = np.cumsum(lengths) - lengths
-        slots = np.repeat(op.ptr[:-1] - first, lengths) + np.arange(int(lengths.sum()))
-        owner = np.repeat(np.arange(op.n_rows), lengths)
+        slots, owner = op.entries()
         cols = op.col[slots].astype(np.int64)
         is_ghost = cols >= n_owned
         g, o = cols[is_ghost] - n_owned, owner[is_ghost]

@@ -125,11 +125,7 @@ def restore(sim, path, state) -> None:
 
 def _rows_with_dead_neighbours(op, alive) -> np.ndarray:
     """Rows (owned) with at least one column that is no longer alive."""
-    n = op.n_rows
-    lengths = op.end - op.ptr[:-1]
-    first = np.cumsum(lengths) - lengths
-    slots = np.repeat(op.ptr[:-1] - first, lengths) + np.arange(int(lengths.sum()))
-    owner = np.repeat(np.arange(n), lengths)
-    out = np.zeros(n, dtype=np.bool_)
+    slots, owner = op.entries()
+    out = np.zeros(op.n_rows, dtype=np.bool_)
     out[owner[~alive[op.col[slots]]]] = True
     return out
