@@ -2,10 +2,12 @@
 
 Rows are the first ``n_rows`` particles (a rank's owned particles); columns run over
 every local particle, owned and ghost. A pair ``(i, j)``, ``j != i``, is a neighbour
-pair when ``r_ij < radius`` **strictly**, with ``r_ij^2`` computed as
-``dx*dx + dy*dy + dz*dz`` from the coordinate differences. Pairs exactly at the
-support radius are left out: both kernels and their first derivatives vanish there,
-so no scheme loses anything.
+pair when ``r_ij < radius (1 - PAIR_MARGIN)``, with ``r_ij^2`` computed as
+``dx*dx + dy*dy + dz*dz`` from the coordinate differences. Pairs at the support radius
+are left out, also those that rounding puts a few ulps inside it: both kernels and
+their first derivatives vanish there, so no scheme loses anything, and every lattice
+row has the same neighbour pattern wherever it lies (which
+:meth:`psph.operator.LaplacianOperator.use_template` relies on).
 
 Within a row the columns are sorted by global id. Every sum over a row therefore runs
 in the same order on any number of ranks, which makes the assembled weights, and the
@@ -22,6 +24,10 @@ from numba import njit
 
 CELL_MARGIN = 1e-6
 """Relative margin by which a search cell is wider than the radius."""
+
+PAIR_MARGIN = 1e-9
+"""Relative margin inside the radius below which a pair counts (lattice pairs at the
+radius come out of the coordinate arithmetic up to ~1e-14 either side of it)."""
 
 
 @dataclass(frozen=True)
@@ -107,10 +113,10 @@ def _bin(positions, lo, cell, ncell):
 
 @njit(cache=True)
 def _scan(positions, n_rows, lo, cell, radius, ncell, cell_start, members, ptr, col, gid, fill):
-    """Visit every pair within ``radius``: count them into ``ptr[i + 1]`` (``fill`` false),
+    """Visit every pair within ``radius (1 - PAIR_MARGIN)``: count them into ``ptr[i + 1]`` (``fill`` false),
     or write them into ``col`` from ``ptr[i]`` on and sort each row by gid (``fill`` true)."""
     inv = 1.0 / cell
-    r2max = radius * radius
+    r2max = (radius * (1.0 - PAIR_MARGIN)) ** 2
     for i in range(n_rows):
         px = positions[i, 0]
         py = positions[i, 1]

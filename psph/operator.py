@@ -13,6 +13,13 @@ removed particle, without re-packing the whole matrix.
 Correction matrices whose 1-norm condition number exceeds ``cond_limit``, or that are
 singular, are never used: that particle's row falls back to the (fixed, conservative)
 PSE weights, and the count is reported in :meth:`LaplacianOperator.summary`.
+
+On a lattice most rows carry the same weights (the bulk, away from faces and removed
+material), to round-off. :meth:`LaplacianOperator.use_template` marks the rows that
+match one *template* row and gives them the template's weights exactly; the product
+then reads their weights from the template, which stays in cache, and streams only
+their column indices: 4 instead of 12 bytes a nonzero, which is what two ranks sharing
+this machine's memory bandwidth are short of. A rebuilt row leaves the template.
 """
 
 from __future__ import annotations
@@ -28,6 +35,10 @@ from psph.schemes.stability import pse_blend
 
 DEFAULT_COND_LIMIT = 1e8
 """Largest accepted 1-norm condition number of a correction matrix."""
+
+TEMPLATE_TOLERANCE = 1e-12
+"""A row joins the template when each weight is within this times the template's largest
+weight (lattice rows differ by ~2e-14 from the rounding of their positions)."""
 
 FALLBACK_SCHEME = "PSE"
 
@@ -51,6 +62,14 @@ class LaplacianOperator:
     cond_limit: float = DEFAULT_COND_LIMIT
     mirror: tuple | None = None  # (lo, hi): box faces that reflect
     pse_blend: float = 0.0  # fraction of PSE blended into interior rows (stability)
+    template: np.ndarray | None = None  # weights shared by the regular rows (none: empty)
+    regular: np.ndarray | None = None  # bool per owned row: its weights are the template's
+
+    def __post_init__(self):
+        if self.template is None:
+            self.template = np.zeros(0)
+        if self.regular is None:
+            self.regular = np.zeros(self.n_rows, dtype=np.bool_)
 
     @property
     def n_rows(self) -> int:
@@ -77,8 +96,28 @@ class LaplacianOperator:
 
         ``field`` holds owned then ghost values (the ghosts must be current).
         """
-        _apply(self.ptr, self.end, self.col.view(np.uint32), self.val, field, out, scale)
+        _apply(self.ptr, self.end, self.col.view(np.uint32), self.val, self.regular,
+               self.template, field, out, scale)
         return out
+
+    def use_template(self, weights, tolerance=TEMPLATE_TOLERANCE) -> int:
+        """Make ``weights`` (one row's, in column order) the template; return the number
+        of local rows that join it.
+
+        A row joins when it has as many weights and each is within ``tolerance`` times
+        ``max |weights|`` of the template's in the same slot; its stored weights become
+        the template's, so every other use of ``val`` (bounds, rebuilt neighbours, the
+        eigenvalue analysis) sees exactly the operator that :meth:`apply` applies. For
+        results independent of the rank count, pass the same row's weights on every
+        rank (rows' weights are themselves rank-independent).
+        """
+        t = np.ascontiguousarray(weights, dtype=np.float64)
+        self.regular = np.zeros(self.n_rows, dtype=np.bool_)
+        if t.size:
+            _match_template(self.ptr, self.end, self.val, t,
+                            tolerance * float(np.max(np.abs(t))), self.regular)
+        self.template = t
+        return int(np.count_nonzero(self.regular))
 
     def stability_bound(self, rows=None) -> float:
         """Gershgorin bound on the spectral radius of the local rows (``>= |lambda|``).
@@ -96,14 +135,15 @@ class LaplacianOperator:
         """Drop dead columns from ``rows`` and re-assemble them over the live ones.
 
         ``alive`` is a bool mask over local particles (owned and ghost); ``surface``
-        the new bool mask over owned rows. Dead rows among ``rows`` become empty.
+        the new surface flag of each of ``rows``. Dead rows among ``rows`` become empty.
         Interior rows are re-assembled with the operator's scheme (with the PSE
         fallback), surface rows with ``surface_scheme``.
         """
         rows = np.asarray(rows, dtype=np.int64)
         if rows.size == 0:
             return
-        self.surface[rows] = surface[rows]
+        self.surface[rows] = surface
+        self.regular[rows] = False
         live_rows = rows[alive[rows]]
         self.end[rows[~alive[rows]]] = self.ptr[rows[~alive[rows]]]
         self.cond[rows[~alive[rows]]] = np.nan
@@ -146,6 +186,7 @@ class LaplacianOperator:
             "surface_rows": int(np.count_nonzero(self.surface & (self.end > self.ptr[:-1]))),
             "nnz": self.nnz,
             "fallback": int(np.count_nonzero(self.fallback)),
+            "template_rows": int(np.count_nonzero(self.regular)),
             "cond_min": float(c.min()) if c.size else float("nan"),
             "cond_median": float(np.median(c)) if c.size else float("nan"),
             "cond_max": float(c.max()) if c.size else float("nan"),
@@ -309,15 +350,36 @@ def _gershgorin(ptr, end, val, rows):
 
 
 @njit(cache=True)
-def _apply(ptr, end, col, val, x, out, scale):
+def _match_template(ptr, end, val, t, tolerance, regular):
+    m = t.shape[0]
+    for i in range(ptr.shape[0] - 1):
+        if end[i] - ptr[i] != m:
+            continue
+        k0 = ptr[i]
+        ok = True
+        for k in range(m):
+            if not abs(val[k0 + k] - t[k]) <= tolerance:
+                ok = False
+                break
+        if ok:
+            regular[i] = True
+            for k in range(m):
+                val[k0 + k] = t[k]
+
+
+@njit(cache=True)
+def _apply(ptr, end, col, val, regular, t, x, out, scale):
     # Unsigned indices (col is viewed as uint32) spare every load a negative-index
     # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
     # sums break the add chain; their order depends only on the row's column order
-    # (global-id order), so results stay independent of the rank count.
+    # (global-id order), so results stay independent of the rank count. A regular row
+    # reads its weights from the template t (in cache) instead of val: the same values
+    # (use_template made them equal) into the same partial sums, so the same bits.
     one = np.uint64(1)
     two = np.uint64(2)
     three = np.uint64(3)
     four = np.uint64(4)
+    zero = np.uint64(0)
     for i in range(ptr.shape[0] - 1):
         xi = x[i]
         s0 = 0.0
@@ -326,13 +388,27 @@ def _apply(ptr, end, col, val, x, out, scale):
         s3 = 0.0
         k = np.uint64(ptr[i])
         stop = np.uint64(end[i])
-        while k + four <= stop:
-            s0 += val[k] * (x[col[k]] - xi)
-            s1 += val[k + one] * (x[col[k + one]] - xi)
-            s2 += val[k + two] * (x[col[k + two]] - xi)
-            s3 += val[k + three] * (x[col[k + three]] - xi)
-            k += four
-        while k < stop:
-            s0 += val[k] * (x[col[k]] - xi)
-            k += one
+        if regular[i]:
+            m = zero
+            while k + four <= stop:
+                s0 += t[m] * (x[col[k]] - xi)
+                s1 += t[m + one] * (x[col[k + one]] - xi)
+                s2 += t[m + two] * (x[col[k + two]] - xi)
+                s3 += t[m + three] * (x[col[k + three]] - xi)
+                k += four
+                m += four
+            while k < stop:
+                s0 += t[m] * (x[col[k]] - xi)
+                k += one
+                m += one
+        else:
+            while k + four <= stop:
+                s0 += val[k] * (x[col[k]] - xi)
+                s1 += val[k + one] * (x[col[k + one]] - xi)
+                s2 += val[k + two] * (x[col[k + two]] - xi)
+                s3 += val[k + three] * (x[col[k + three]] - xi)
+                k += four
+            while k < stop:
+                s0 += val[k] * (x[col[k]] - xi)
+                k += one
         out[i] = scale * ((s0 + s1) + (s2 + s3))

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
+from pairs import reference_pairs
 
 from psph.cases.gaussian_pulse import GaussianPulse, run
 from psph.lattice import Lattice
@@ -46,14 +46,9 @@ def test_every_neighbour_across_the_cut_is_found(comm, axis):
     mine = {int(particles.gid[i]): sorted(particles.gid[nl.row(i)].tolist())
             for i in range(particles.n_owned)}
     pos, gid, _ = lat.generate()
-    tree = cKDTree(pos)
-    ok = True
-    for g, row in mine.items():
-        cand = tree.query_ball_point(pos[g], radius * (1 + 1e-9))
-        d = pos[cand] - pos[g]
-        r2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
-        ref = sorted(int(gid[j]) for j, s in zip(cand, r2) if s < radius * radius and j != g)
-        ok = ok and ref == row
+    keys = sorted(mine)
+    ref = reference_pairs(pos, keys, radius)  # gid is the index of generate()
+    ok = all(ref[k] == mine[g] for k, g in enumerate(keys))
     owned = comm.sum(particles.n_owned)
     assert comm.all(ok) and owned == lat.size
     assert comm.all(particles.n_ghost > 0)

@@ -2,27 +2,15 @@
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
+from pairs import reference_pairs
 
 from psph.lattice import Lattice
 from psph.neighbors import build_neighbor_list
 
 
-def reference_pairs(pos, n_rows, radius):
-    """All pairs (i < n_rows, j != i) with |x_i - x_j|^2 < radius^2, by brute force."""
-    tree = cKDTree(pos)
-    out = []
-    for i in range(n_rows):
-        cand = tree.query_ball_point(pos[i], radius * (1 + 1e-9))
-        d = pos[cand] - pos[i]
-        r2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
-        out.append(sorted(j for j, s in zip(cand, r2) if s < radius * radius and j != i))
-    return out
-
-
 def check(pos, n_rows, radius):
     nl = build_neighbor_list(pos, n_rows, radius)
-    ref = reference_pairs(pos, n_rows, radius)
+    ref = reference_pairs(pos, range(n_rows), radius)
     for i in range(n_rows):
         row = nl.row(i)
         assert np.all(np.diff(row) > 0), "columns sorted by global id (here the index)"
@@ -84,3 +72,19 @@ def test_pairs_at_the_support_radius_do_not_depend_on_the_cell_origin():
         sums_sub = np.add.reduceat(gid[keep][sub.col], sub.ptr[:-1])[inner]
         sums_full = np.add.reduceat(gid[full.col], full.ptr[:-1])[keep][inner]
         np.testing.assert_array_equal(sums_sub, sums_full)
+
+
+def test_every_bulk_row_of_a_lattice_has_the_same_neighbours():
+    """Lattice pairs at r = 2h come out of the coordinate arithmetic a few ulps either
+    side of the radius, depending on where they lie; they are left out everywhere, so
+    every bulk row has the 92 lattice offsets with |o| < 3 and the same pattern (once
+    22,051 of the 202,581 rows of this lattice had 107 neighbours, and only 1,207 had 92)."""
+    lattice = Lattice((0.0, 0.0, 0.0), (100e-6, 200e-6, 150e-6), 2.5e-6)
+    positions, gid, _ = lattice.generate()
+    nl = build_neighbor_list(positions, len(positions), 3 * 2.5e-6, gid)
+    ijk = lattice.indices(gid)
+    bulk = np.flatnonzero(np.all((ijk >= 3) & (ijk < np.array(lattice.counts) - 3), axis=1))
+    counts = np.diff(nl.ptr)[bulk]
+    assert counts.min() == counts.max() == 92
+    for i in bulk[:: len(bulk) // 50]:
+        np.testing.assert_array_equal(gid[nl.row(i)] - gid[i], gid[nl.row(bulk[0])] - gid[bulk[0]])

@@ -13,6 +13,7 @@ import pytest
 from psph import effects, labels
 from psph.cases import sheet, verification
 from psph.cases.verification import config, only
+from psph.neighbors import PAIR_MARGIN
 from psph.parallel import world
 
 SELF = world().split(world().rank)  # each rank runs these serial tests on its own
@@ -106,7 +107,7 @@ def test_one_particle_reaching_the_melting_point(rule):
         near = (offsets.max(axis=1) == 1)
     else:
         d = np.linalg.norm(sim.particles.positions - sim.particles.positions[centre], axis=1)
-        near = (d < 2 * sim.operator.h) & (d > 0)
+        near = (d < 2 * sim.operator.h * (1 - PAIR_MARGIN)) & (d > 0)
     changed = np.flatnonzero(sim.label != before)
     expected = np.flatnonzero(near & (before == labels.INTERIOR))
     assert set(changed) == set(expected) | {centre}
@@ -183,3 +184,17 @@ def test_pulse_start_and_end():
     t0 = np.array([r["time"] for r in series]) - series[0]["time"]  # step start times
     on = (t0 >= 5e-6 - 1e-12) & (t0 < 10e-6 - 1e-12)
     assert np.all(power[on] > 0) and np.all(power[~on] == 0)
+
+
+def test_template_rows_change_the_speed_not_the_result():
+    """The bulk rows' shared template moves weights by at most 1e-12 of their size: the
+    whole laser run (removal included) keeps its labels and its temperatures to 1e-11."""
+    with_template = sheet.run(config("laser_27k"), SELF, keep_fields=True)
+    without = sheet.run(config("laser_27k", "numerics.template=false"), SELF, keep_fields=True)
+    s = with_template["summary"]
+    assert s["template_rows"] > 0.5 * s["particles"] and without["summary"]["template_rows"] == 0
+    assert s["labels"]["removed"] > 500
+    a, b = with_template["fields"], without["fields"]
+    np.testing.assert_array_equal(a["label"], b["label"])
+    live = a["label"] != labels.REMOVED
+    np.testing.assert_allclose(a["temperature"][live], b["temperature"][live], rtol=1e-11)

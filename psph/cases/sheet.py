@@ -118,6 +118,7 @@ class Numerics:
     cond_limit: float = DEFAULT_COND_LIMIT
     accept_unstable: bool = False  # run even if chi is above the stability limit
     auto_chi: bool = False  # lower chi to the stability limit instead of refusing to run
+    template: bool = True  # bulk rows share one template row's weights (a faster product)
 
     def __post_init__(self):
         s = "numerics"
@@ -283,6 +284,7 @@ class Simulation:
             stabilise=num.stabilise,
         )
         del neighbors
+        self.template_rows = self._share_template() if num.template else 0
         t_weights = _time.perf_counter()
 
         self.alpha = mat.diffusivity
@@ -309,6 +311,7 @@ class Simulation:
         self.sources = [e for e in self.effects if e.kind == "source"]
         self.updates = [e for e in self.effects if e.kind == "update"]
         self._stage_power = []
+        self._rebuilt_bound = 0.0
         self.step_index = 0
         self.t = 0.0
         self.penetration_time = math.nan
@@ -324,6 +327,17 @@ class Simulation:
         }
 
     # --- setup helpers ---------------------------------------------------------------
+    def _share_template(self) -> int:
+        """Give the operator, on every rank, the weights of the row at the centre of the
+        lattice as its template (:meth:`LaplacianOperator.use_template`); return the
+        global number of rows that join it. Collective."""
+        centre = np.array([c // 2 for c in self.lattice.counts], dtype=np.int32)
+        n = self.particles.n_owned
+        hit = np.flatnonzero((self.ijk[:n] == centre).all(axis=1))
+        mine = self.operator.row(int(hit[0]))[1].copy() if hit.size else None
+        weights = next(w for w in self.comm.allgather(mine) if w is not None)
+        return self.comm.sum(self.operator.use_template(weights))
+
     def _stability(self) -> dict:
         """The largest stable ``chi`` of the integrator for this operator.
 
@@ -350,15 +364,18 @@ class Simulation:
         return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": chi,
                 "chi_requested": num.chi}
 
-    def check_stability(self, local_bound):
-        """After rows were rebuilt: the Gershgorin bound of the rebuilt rows (collective).
+    def rebuilt_rows_bound(self, local_bound):
+        """Record the Gershgorin bound of rows just rebuilt on this rank (local).
 
         A rebuilt row can have a larger bound than any row at set-up (a corrected scheme
-        on a support cut by the hole, ``numerics.truncated_rows = "scheme"``). If the step
-        is no longer provably stable, warn once on the root rank and record it in the
-        summary; the watchdog still stops a run that actually blows up.
+        on a support cut by the hole, ``numerics.truncated_rows = "scheme"``). The bound
+        goes over ranks with the step's diagnostics; if the step is then no longer
+        provably stable, the root rank warns once and the summary records it; the
+        watchdog still stops a run that actually blows up.
         """
-        bound = self.comm.max(local_bound)
+        self._rebuilt_bound = max(self._rebuilt_bound, float(local_bound))
+
+    def _check_bound(self, bound):
         st = self.stability
         if bound <= st["gershgorin_bound"]:
             return
@@ -376,7 +393,8 @@ class Simulation:
     def rate(self, field, t, out):
         """``dT/dt`` of the owned particles into ``out`` (the integrators' callback)."""
         t0 = _time.perf_counter()
-        self.halo.update(field)
+        if field is not self.field:  # the ghosts of self.field are current between steps
+            self.halo.update(field)
         self.operator.apply(field, out, self.alpha)
         t1 = _time.perf_counter()
         self.timers["conduction"] += t1 - t0
@@ -395,13 +413,22 @@ class Simulation:
 
     # --- one step --------------------------------------------------------------------
     def step(self) -> dict:
-        """Advance one step; return this step's diagnostics row (the same on every rank)."""
+        """Advance one step; return this step's diagnostics row (the same on every rank).
+
+        Three collectives per step, four on a step that removes material: the halo
+        exchange of the new field (so the updates see current ghosts, and the next
+        step's first rate needs none), one sum of the watchdog flag with the updates'
+        own figures, the label halo of a removal, and one reduction of the diagnostics.
+        """
         n = self.particles.n_owned
         dt = self.dt
         t = self.step_index * dt
         self.previous[:] = self.field[:n]
         self._stage_power.clear()
         self.integrator.step(self.field, t, dt, self.rate)
+        t0 = _time.perf_counter()
+        self.halo.update(self.field)  # keeps the invariant that rate relies on
+        self.timers["conduction"] += _time.perf_counter() - t0
         weights = self.integrator.weights
         absorbed = dt * sum(b * p[0] for b, p in zip(weights, self._stage_power))
         lost = dt * sum(b * p[1] for b, p in zip(weights, self._stage_power))
@@ -409,12 +436,16 @@ class Simulation:
         self.t = t_new = self.step_index * dt
         wd = self.config.watchdog
         bad = _first_bad(self.field, self.label, n, wd.min_temperature, wd.max_temperature)
-        if self.comm.any(bad >= 0):  # stop before removal acts on the bad field
+        t1 = _time.perf_counter()
+        figures = [[float(bad >= 0)]] + [update.local_figures(self.field) for update in self.updates]
+        totals = self.comm.sum_array([x for part in figures for x in part])
+        if totals[0] > 0:  # stop before removal acts on the bad field
             self._fail(bad)
         removed_now = 0
-        t1 = _time.perf_counter()
-        for update in self.updates:
-            removed_now += update.after_step(self.field, t_new)
+        start = 1
+        for update, part in zip(self.updates, figures[1:]):
+            removed_now += update.after_step(self.field, t_new, totals[start : start + len(part)])
+            start += len(part)
             t2 = _time.perf_counter()
             self.timers[update.name] += t2 - t1
             t1 = t2
@@ -433,9 +464,12 @@ class Simulation:
                             self.particles.volume, self.particles.positions, self.ijk, n,
                             self.initial_temperature, top)
         (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
-        sums = self.comm.sum_array([removed_volume, n0, n1, n2, n3, stored, full_pen,
-                                    absorbed, lost])
-        maxs = self.comm.max_array([max_t, -min_t, depth, rise])
+        sums, maxs = self.comm.sum_and_max(
+            [removed_volume, n0, n1, n2, n3, stored, full_pen, absorbed, lost],
+            [max_t, -min_t, depth, rise, self._rebuilt_bound])
+        if self._rebuilt_bound > 0.0:
+            self._rebuilt_bound = 0.0
+        self._check_bound(float(maxs[4]))
         self.ledger.absorbed += float(sums[7])
         self.ledger.lost += float(sums[8])
         lat = self.lattice
@@ -686,6 +720,7 @@ def summarise(sim, series, loop_time) -> dict:
         "stability": sim.stability,
         "conditioning": cond_stats,
         "fallback_rows": comm.sum(op["fallback"]),
+        "template_rows": comm.sum(op["template_rows"]),
         "pse_blend": sim.operator.pse_blend,
         "surface_rows": comm.sum(op["surface_rows"]),
         "nnz": comm.sum(op["nnz"]),

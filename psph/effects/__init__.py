@@ -10,7 +10,10 @@ Two kinds:
 - a **source** adds to ``dT/dt`` on some particles (:meth:`add_rate`) and reports the
   power it put in (``ledger = "absorbed"``) or took out (``ledger = "lost"``), for the
   energy balance. :meth:`refresh` rebuilds its particle lists after labels change.
-- an **update** acts between steps (removal: :meth:`after_step`).
+- an **update** acts between steps (removal), in two calls: :meth:`local_figures`
+  returns a few numbers of this rank (e.g. how many particles melted), which the step
+  sums over ranks together with the watchdog's flag in one collective, and
+  :meth:`after_step` then acts given those sums.
 
 :data:`BUILT` counts the constructions of each effect, so tests can check that a scene
 without an effect never builds it.

@@ -1,10 +1,11 @@
 """Removal at the melting point, with the label update of :mod:`psph.labels`.
 
 After every step: particles with ``T >= T_m`` melt and are deleted; their neighbours
-become surface particles (seed section 3.2). Under MPI the molten flags and then the
-labels go through the halo, so a particle next to a molten particle on another rank
-becomes surface in the same step, and every rank rebuilds the rows that saw a molten
-particle. Each removed particle carries its energy ``rho c_p V (T - T_0)`` out of the
+become surface particles (seed section 3.2). Under MPI every rank marks its ghosts
+molten too, from their current fields and labels (the same test on the same values as
+their owners), then the new labels go through the halo, so a particle next to a molten
+particle on another rank becomes surface in the same step, and every rank rebuilds the
+rows that saw a molten particle. Each removed particle carries its energy ``rho c_p V (T - T_0)`` out of the
 stored energy into the ledger's "removed" account.
 """
 
@@ -13,8 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from psph import checks, labels
+from psph.labels import REMOVED
 
 
 @dataclass(frozen=True)
@@ -43,21 +46,24 @@ class Removal:
         self.truncate_to_surface = sim.config.numerics.truncated_rows == "surface_scheme"
         self._ghost_rows = self._ghost_to_rows(sim.operator, sim.particles.n_owned,
                                                sim.particles.n_local)
+        self._affected = np.zeros(sim.particles.n_owned, dtype=np.bool_)
+        self.labels_changed()
 
-    def _rows_to_check(self, gone):
+    def labels_changed(self):
+        """Re-derive the live mask after the labels were set from outside (a restart)."""
+        self.alive = self.sim.label != labels.REMOVED
+
+    def _rows_to_check(self, gone, ghosts):
         """Owned rows that may see a molten particle: the neighbours of the owned molten
-        ones (neighbour lists are symmetric), plus the owned rows that list a molten
-        ghost (from the set-up's ghost-to-row map, a superset of the current lists)."""
-        sim = self.sim
-        op = sim.operator
-        n = sim.particles.n_owned
-        rows = labels.neighbours_of(op.ptr, op.end, op.col, gone, n)
-        ghosts = np.flatnonzero(self.molten[n:])
+        ones ``gone`` (neighbour lists are symmetric), plus the owned rows that list one
+        of the molten ``ghosts`` (numbered from 0 at the first ghost; from the set-up's
+        ghost-to-row map, a superset of the current lists)."""
+        op = self.sim.operator
+        rows = labels.neighbours_of(op.ptr, op.end, op.col, gone, self.sim.particles.n_owned)
         if ghosts.size == 0:
             return rows
         ptr, owners = self._ghost_rows
-        lists = [owners[ptr[g] : ptr[g + 1]] for g in ghosts]
-        return np.unique(np.concatenate([rows, *lists]))
+        return np.union1d(rows, _concatenate_lists(ptr, owners, ghosts))
 
     @staticmethod
     def _ghost_to_rows(op, n_owned, n_local):
@@ -71,37 +77,78 @@ class Removal:
         np.cumsum(np.bincount(g, minlength=n_local - n_owned), out=ptr[1:])
         return ptr, o[order]
 
-    def after_step(self, field, t) -> int:
-        """Apply the four steps at time ``t`` (end of the step); return the global
-        number of particles removed."""
+    def local_figures(self, field) -> list:
+        """Step 1 on this rank: mark the molten particles, owned and ghost (the ghosts'
+        fields and labels are current, so every rank sees the same flags without an
+        exchange); return the owned ones' count and energy, for the step's sum."""
+        sim = self.sim
+        n = sim.particles.n_owned
+        self.gone = _mark_molten(field, sim.label, sim.melting_temperature, n, self.molten)
+        gone = self.gone
+        energy = float(np.dot(sim.heat_capacity[gone], field[gone] - sim.initial_temperature))
+        return [float(gone.size), energy]
+
+    def after_step(self, field, t, totals) -> int:
+        """Steps 2 to 4 at time ``t`` (end of the step), given the sums over ranks of
+        :meth:`local_figures`; return the global number of particles removed."""
+        count, energy = totals
+        if count == 0:
+            return 0
         sim = self.sim
         n = sim.particles.n_owned
         label = sim.label
         molten = self.molten
-        molten[:] = 0
-        melt = (field[:n] >= sim.melting_temperature) & (label[:n] != labels.REMOVED)
-        molten[:n] = melt
-        gone = np.flatnonzero(melt)
-        energy = float(np.dot(sim.heat_capacity[gone], field[gone] - sim.initial_temperature))
-        count, energy = sim.comm.sum_array([gone.size, energy])
-        if count == 0:
-            return 0
+        gone = self.gone
         sim.ledger.removed += float(energy)
-        sim.halo.update(molten)
         op = sim.operator
-        affected = np.zeros(n, dtype=np.bool_)
-        labels.mark_candidates(op.ptr, op.end, op.col, self._rows_to_check(gone), molten,
-                               label, sim.ijk, self.nearest, affected)
+        ghosts = np.flatnonzero(molten[n:])
+        check = self._rows_to_check(gone, ghosts)
+        affected = self._affected  # all False between calls
+        labels.mark_candidates(op.ptr, op.end, op.col, check, molten, label, sim.ijk,
+                               self.nearest, affected)
+        hit = check[affected[check]]
+        affected[hit] = False
         label[gone] = labels.REMOVED
         sim.removed_time[gone] = t
         sim.removed_temperature[gone] = field[gone]
         sim.halo.update(label)
-        alive = label != labels.REMOVED
-        rows = np.flatnonzero(affected | melt)
-        sim.changed |= affected | melt  # for the sources' refresh
+        self.alive[gone] = False
+        self.alive[n + ghosts] = False
+        rows = np.union1d(hit, gone)
+        sim.changed[rows] = True  # for the sources' refresh
         if self.truncate_to_surface:
-            self.truncated |= affected
-        op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
-                        labels.is_surface(label[:n]) | self.truncated)
-        sim.check_stability(op.stability_bound(rows))
+            self.truncated[hit] = True
+        op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, self.alive,
+                        labels.is_surface(label[rows]) | self.truncated[rows])
+        sim.rebuilt_rows_bound(op.stability_bound(rows))
         return int(count)
+
+
+@njit(cache=True)
+def _mark_molten(field, label, melting, n_owned, molten):
+    """``molten[i] = T_i >= T_m`` for the live particles (owned and ghost), 0 otherwise;
+    returns the owned molten indices."""
+    gone = np.empty(n_owned, dtype=np.int64)
+    count = 0
+    for i in range(field.shape[0]):
+        m = field[i] >= melting and label[i] != REMOVED
+        molten[i] = m
+        if m and i < n_owned:
+            gone[count] = i
+            count += 1
+    return gone[:count]
+
+
+@njit(cache=True)
+def _concatenate_lists(ptr, items, which):
+    """``items[ptr[w]:ptr[w + 1]]`` for every ``w`` in ``which``, concatenated."""
+    total = 0
+    for w in which:
+        total += ptr[w + 1] - ptr[w]
+    out = np.empty(total, dtype=items.dtype)
+    k = 0
+    for w in which:
+        for m in range(ptr[w], ptr[w + 1]):
+            out[k] = items[m]
+            k += 1
+    return out

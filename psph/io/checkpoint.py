@@ -110,7 +110,8 @@ def restore(sim, path, state) -> None:
     surface = labels.is_surface(sim.label[:n])
     if removal is not None:
         surface |= removal.truncated
-    op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive, surface)
+        removal.labels_changed()
+    op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive, surface[rows])
     sim.step_index = int(state["step"])
     sim.t = sim.step_index * sim.dt
     ledger = state["ledger"]

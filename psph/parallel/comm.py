@@ -39,12 +39,15 @@ class Communicator:
         self.comm.Allreduce(values, out, op=MPI.SUM)
         return out
 
-    def max_array(self, values) -> np.ndarray:
-        """Element-wise maximum of a float64 vector over ranks (one Allreduce)."""
-        values = np.ascontiguousarray(values, dtype=np.float64)
-        out = np.empty_like(values)
-        self.comm.Allreduce(values, out, op=MPI.MAX)
-        return out
+    def sum_and_max(self, sums, maxs) -> tuple[np.ndarray, np.ndarray]:
+        """Element-wise sums of ``sums`` and maxima of ``maxs`` over ranks, in one
+        collective (an Allgather, reduced locally in rank order, so every rank gets
+        the same bits)."""
+        sums = np.asarray(sums, dtype=np.float64)
+        local = np.concatenate([sums, np.asarray(maxs, dtype=np.float64)])
+        every = np.empty((self.size, local.size))
+        self.comm.Allgather(local, every)
+        return every[:, : sums.size].sum(axis=0), every[:, sums.size :].max(axis=0)
 
     def all(self, flag: bool) -> bool:
         """True on every rank when ``flag`` is true on every rank."""

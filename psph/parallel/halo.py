@@ -10,6 +10,7 @@ values of a field in place before every operator application.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 class Halo:
@@ -64,5 +65,15 @@ class Halo:
                        for p in self.peers}
             self._send_buffers[key] = buffers
         for p in self.peers:
-            np.take(values, self.send_index[p], axis=0, out=buffers[p])
+            if values.ndim == 1:
+                _gather(values, self.send_index[p], buffers[p])
+            else:
+                np.take(values, self.send_index[p], axis=0, out=buffers[p])
         self.comm.exchange(buffers, {p: values[self.recv_slice[p]] for p in self.peers}, tag=13)
+
+
+@njit(cache=True)
+def _gather(values, index, out):
+    """``out[:] = values[index]`` (np.take with ``out`` costs 3 ns an element here)."""
+    for k in range(index.shape[0]):
+        out[k] = values[index[k]]
