@@ -215,11 +215,16 @@ def format_sheet(name: str, s: dict, out_dir: str) -> str:
         f"  energy: absorbed {e['absorbed']:.6g} J = stored {e['stored']:.6g} + lost "
         f"{e['lost']:.6g} + removed {e['removed_energy']:.6g} + residual {e['residual']:.3g} "
         f"(relative {e['relative_residual']:.2e})",
-        f"  conditioning: fallback rows {s['fallback_rows']}, cond max "
+        f"  conditioning: fallback rows {s['fallback_rows']}, template rows "
+        f"{s.get('template_rows', 0)}, cond max "
         f"{cond.get('max', float('nan')):.3g}, median {cond.get('median', float('nan')):.3g}",
         f"  time: setup {t['setup']:.3f} s (neighbours {t['neighbors']:.3f}, weights "
         f"{t['weights']:.3f}), loop {t['loop']:.3f} s ({per_effect})",
     ]
+    if "memory" in s:
+        m = s["memory"]
+        lines.append(f"  memory: peak {m['total_gb']:.2f} GB over all ranks (per rank "
+                     f"{', '.join(f'{r:.2f}' for r in m['peak_rss_gb'])} GB)")
     if out_dir:
         lines.append(f"  output: {out_dir}/ (diagnostics.csv, summary.json, fields.npz)")
     return "\n".join(lines)

@@ -113,8 +113,9 @@ def _bin(positions, lo, cell, ncell):
 
 @njit(cache=True)
 def _scan(positions, n_rows, lo, cell, radius, ncell, cell_start, members, ptr, col, gid, fill):
-    """Visit every pair within ``radius (1 - PAIR_MARGIN)``: count them into ``ptr[i + 1]`` (``fill`` false),
-    or write them into ``col`` from ``ptr[i]`` on and sort each row by gid (``fill`` true)."""
+    """Visit every pair within ``radius (1 - PAIR_MARGIN)``: count them into ``ptr[i + 1]``
+    (``fill`` false), or write them into ``col`` from ``ptr[i]`` on and sort each row by
+    gid (``fill`` true)."""
     inv = 1.0 / cell
     r2max = (radius * (1.0 - PAIR_MARGIN)) ** 2
     for i in range(n_rows):

@@ -194,6 +194,15 @@ class LaplacianOperator:
         }
 
 
+def share_template(op, row, comm) -> int:
+    """Make row ``row``'s weights the template of ``op`` on every rank (collective):
+    ``row`` is that row's local index on the one rank that owns it, None on the others.
+    Returns the global number of rows that join the template."""
+    mine = op.row(int(row))[1].copy() if row is not None else None
+    weights = next(w for w in comm.allgather(mine) if w is not None)
+    return comm.sum(op.use_template(weights))
+
+
 def assemble_operator(
     positions,
     volume,

@@ -7,7 +7,9 @@ the two figures share the machine's state.
 
 Bytes moved per application (the model behind "effective GB/s"): 8 (value) + 4 (column)
 per nonzero, 8 per row pointer, 8 per row written, and the field read once, 8 per local
-particle. The triad counts 24 bytes per element (STREAM's convention).
+particle. The triad counts 24 bytes per element (STREAM's convention). The product is
+then timed again with template rows (``LaplacianOperator.use_template``, as the laser
+case runs it), where a bulk row streams only its column indices.
 
     source run/env.sh
     .venv/bin/python run/bench_operator.py            # 1 rank
@@ -25,7 +27,8 @@ from numba import njit
 from psph.kernels import SUPPORT_FACTOR
 from psph.lattice import Lattice
 from psph.neighbors import build_neighbor_list
-from psph.operator import assemble_operator
+from psph.cases.sheet import centre_row
+from psph.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice, world
 
 
@@ -80,6 +83,10 @@ def main():
     op.apply(field, out)  # warm-up (and JIT load)
     t_apply = timed(comm, lambda: op.apply(field, out), args.repeats)
     t_halo = timed(comm, lambda: halo.update(field), args.repeats)
+    n_owned = particles.n_owned
+    regular = share_template(op, centre_row(lattice.indices(particles.gid[:n_owned]),
+                                            lattice.counts), comm)
+    t_template = timed(comm, lambda: op.apply(field, out), args.repeats)
 
     n = int(args.triad_mib * 2**20 / 8)
     a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
@@ -97,6 +104,9 @@ def main():
         print(f"  setup after JIT: neighbour lists {t_neighbors:.2f} s, weights {t_weights:.2f} s")
         print(f"  one application: {t_apply * 1e3:.2f} ms (median of {args.repeats}), "
               f"{nnz / t_apply / 1e9:.3f} G nonzeros/s, effective {spmv_gbs:.2f} GB/s")
+        print(f"  with template rows ({regular} of {lattice.size} rows share the centre "
+              f"row's weights): {t_template * 1e3:.2f} ms, {nnz / t_template / 1e9:.3f} "
+              f"G nonzeros/s, {t_apply / t_template:.2f}x faster")
         print(f"  halo exchange:   {t_halo * 1e3:.3f} ms")
         print(f"  triad bandwidth: {triad_gbs:.2f} GB/s ({comm.size} rank(s) at once)")
         print(f"  ratio operator / triad: {spmv_gbs / triad_gbs:.3f}")

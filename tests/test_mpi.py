@@ -74,3 +74,17 @@ def test_laser_case_with_the_beam_on_a_rank_cut_matches_one_rank(comm, axis):
     assert report["same_gid"] and report["same_labels"] and report["same_removal_times"]
     assert report["same_label_counts_every_step"]
     assert report["max_relative_temperature_difference"] <= 1e-12
+
+
+def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):
+    """The watchdog's flag travels in the step's one sum: every rank raises, none hangs,
+    and every rank reports the same particle."""
+    import psph
+    from psph.cases import sheet
+
+    config = psph.load("laser_27k", ["numerics.chi=2.0", "numerics.accept_unstable=true",
+                                     "numerics.scheme=PSE", 'output.dir=""']).config
+    with pytest.raises(sheet.WatchdogError) as info:
+        sheet.run(config, comm)
+    messages = comm.allgather(str(info.value))
+    assert all(m == messages[0] for m in messages) and "particle gid" in messages[0]

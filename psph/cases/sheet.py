@@ -38,7 +38,7 @@ from psph.kernels import KERNELS, SUPPORT_FACTOR
 from psph.lattice import Lattice
 from psph.log import logger
 from psph.neighbors import build_neighbor_list
-from psph.operator import DEFAULT_COND_LIMIT, assemble_operator
+from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, share_template
 from psph.parallel import distribute_lattice
 from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
@@ -329,14 +329,10 @@ class Simulation:
     # --- setup helpers ---------------------------------------------------------------
     def _share_template(self) -> int:
         """Give the operator, on every rank, the weights of the row at the centre of the
-        lattice as its template (:meth:`LaplacianOperator.use_template`); return the
+        lattice as its template (:func:`psph.operator.share_template`); return the
         global number of rows that join it. Collective."""
-        centre = np.array([c // 2 for c in self.lattice.counts], dtype=np.int32)
-        n = self.particles.n_owned
-        hit = np.flatnonzero((self.ijk[:n] == centre).all(axis=1))
-        mine = self.operator.row(int(hit[0]))[1].copy() if hit.size else None
-        weights = next(w for w in self.comm.allgather(mine) if w is not None)
-        return self.comm.sum(self.operator.use_template(weights))
+        return share_template(self.operator, centre_row(self.ijk[: self.particles.n_owned],
+                                                        self.lattice.counts), self.comm)
 
     def _stability(self) -> dict:
         """The largest stable ``chi`` of the integrator for this operator.
@@ -437,7 +433,7 @@ class Simulation:
         wd = self.config.watchdog
         bad = _first_bad(self.field, self.label, n, wd.min_temperature, wd.max_temperature)
         t1 = _time.perf_counter()
-        figures = [[float(bad >= 0)]] + [update.local_figures(self.field) for update in self.updates]
+        figures = [[float(bad >= 0)]] + [u.local_figures(self.field) for u in self.updates]
         totals = self.comm.sum_array([x for part in figures for x in part])
         if totals[0] > 0:  # stop before removal acts on the bad field
             self._fail(bad)
@@ -467,8 +463,7 @@ class Simulation:
         sums, maxs = self.comm.sum_and_max(
             [removed_volume, n0, n1, n2, n3, stored, full_pen, absorbed, lost],
             [max_t, -min_t, depth, rise, self._rebuilt_bound])
-        if self._rebuilt_bound > 0.0:
-            self._rebuilt_bound = 0.0
+        self._rebuilt_bound = 0.0
         self._check_bound(float(maxs[4]))
         self.ledger.absorbed += float(sums[7])
         self.ledger.lost += float(sums[8])
@@ -539,6 +534,12 @@ class Simulation:
             f"{float(self.previous[i]):.6g} K; bounds [{wd.min_temperature}, {wd.max_temperature}] K); "
             f"rates at the start of the step: {rates}"
         )
+
+
+def centre_row(ijk, counts):
+    """Local index of the particle at the lattice centre ``counts // 2``, or None."""
+    hit = np.flatnonzero((ijk == np.asarray(counts) // 2).all(axis=1))
+    return int(hit[0]) if hit.size else None
 
 
 @njit(cache=True)
@@ -664,6 +665,7 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None, restart=N
     fields = None
     if keep_fields or (out_dir is not None and config.output.fields):
         fields = gather_fields(sim)
+    summary["memory"] = peak_memory(comm)
     if out_dir is not None and comm.is_root:
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
         if config.output.fields:
@@ -726,6 +728,14 @@ def summarise(sim, series, loop_time) -> dict:
         "nnz": comm.sum(op["nnz"]),
         "time": {**sim.setup_times, "loop": loop_time, "per_effect": timers},
     }
+
+
+def peak_memory(comm) -> dict:
+    """Peak resident memory of every rank so far, in GB, and their sum (collective)."""
+    import resource
+
+    ranks = comm.allgather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6)
+    return {"peak_rss_gb": [round(r, 3) for r in ranks], "total_gb": round(sum(ranks), 3)}
 
 
 def scene_dict(config: Sheet) -> dict:

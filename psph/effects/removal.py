@@ -5,8 +5,8 @@ become surface particles (seed section 3.2). Under MPI every rank marks its ghos
 molten too, from their current fields and labels (the same test on the same values as
 their owners), then the new labels go through the halo, so a particle next to a molten
 particle on another rank becomes surface in the same step, and every rank rebuilds the
-rows that saw a molten particle. Each removed particle carries its energy ``rho c_p V (T - T_0)`` out of the
-stored energy into the ledger's "removed" account.
+rows that saw a molten particle. Each removed particle carries its energy
+``rho c_p V (T - T_0)`` out of the stored energy into the ledger's "removed" account.
 """
 
 from __future__ import annotations
