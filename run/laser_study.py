@@ -30,49 +30,12 @@ import time
 import psph
 from psph.parallel import world
 from psph.schemes import SCHEMES
+from seed_tables import SEED  # run/, the script's own folder, is on sys.path
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 KERNELS = ("cubic_spline", "wendland_quintic")
 H_OVER_DX = (1.0, 1.25, 1.5)
 RESOLUTIONS = {"27k": "laser_27k", "203k": "laser_203k"}
-
-# The seed's tables 3-6: removed volume (%), full penetration, runtime (s) for
-# h/dx = 1, 1.25, 1.5. None is the seed's "-": no value (invalid run) or, in the
-# penetration row of a valid run, no full penetration.
-SEED = {
-    ("27k", "cubic_spline"): {
-        "BSH": ([63.41, 74.36, 79.37], [1, 1, 1], [32, 60, 102]),
-        "PSE": ([72.83, 78.13, 83.4], [1, 1, 1], [77, 137, 237]),
-        "RKPM": ([63.28, 63.53, 78.18], [1, 1, 1], [28, 53, 86]),
-        "CSPM": ([74.99, 83.82, None], [1, 1, None], [73, 130, 200]),
-        "ICSPM": ([74.99, 83.02, None], [1, 1, None], [73, 131, 200]),
-        "FMFS": ([80.77, 80.68, 84.76], [1, 1, 1], [38, 74, 123]),
-    },
-    ("27k", "wendland_quintic"): {
-        "BSH": ([65.95, 72.66, 78.56], [1, 1, 1], [32, 61, 101]),
-        "PSE": ([72.83, 78.13, 83.4], [1, 1, 1], [77, 137, 237]),
-        "RKPM": ([78.47, 76.44, 80.47], [1, 1, 1], [29, 53, 88]),
-        "CSPM": ([76.52, 77.63, 87.85], [1, 1, 1], [73, 129, 205]),
-        "ICSPM": ([76.52, 77.67, 89.51], [1, 1, 1], [73, 129, 205]),
-        "FMFS": ([80.47, 81.44, 85.39], [1, 1, 1], [38, 74, 122]),
-    },
-    ("203k", "cubic_spline"): {
-        "BSH": ([40.17, 39.35, 68.66], [0, 0, 1], [671, 1234, 2095]),
-        "PSE": ([60.21, 74.92, 86.73], [1, 1, 1], [2405, 4489, 7628]),
-        "RKPM": ([32.61, 33.42, None], [0, 0, None], [1134, 2167, 3536]),
-        "CSPM": ([71.50, None, None], [1, None, None], [2589, 4541, 5357]),
-        "ICSPM": ([71.50, None, None], [1, None, None], [2592, 4515, 5609]),
-        "FMFS": ([87.74, 89.63, 90.69], [1, 1, 1], [1358, 2653, 4433]),
-    },
-    ("203k", "wendland_quintic"): {
-        "BSH": ([41.48, 39.08, 63.13], [0, 0, None], [660, 1268, 2115]),
-        "PSE": ([60.21, 74.92, 86.73], [1, 1, 1], [2405, 4489, 7628]),
-        "RKPM": ([87.03, 46.69, 48.91], [1, 1, 1], [1106, 2015, 3364]),
-        "CSPM": ([76.51, 69.01, 97.55], [1, 1, 1], [2022, 4666, 7630]),
-        "ICSPM": ([76.51, 63.43, None], [1, 1, None], [2028, 4673, 7591]),
-        "FMFS": ([87.74, 89.42, 90.97], [1, 1, 1], [1213, 2819, 4534]),
-    },
-}
 
 FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "particles", "ranks", "chi",
           "chi_stable", "steps", "removed_volume_pct", "full_penetration", "penetration_time",

@@ -1,0 +1,195 @@
+"""Weak- and strong-scaling estimate for slabs, from costs measured on this machine.
+
+    source run/env.sh
+    mpirun -n 2 .venv/bin/python run/weak_scaling.py [--scene laser_203k]
+
+Measures, with 2 ranks on the 2 cores (each core sharing the memory bandwidth, as on a
+full cluster node):
+
+- the compute cost ``c`` per owned particle and step of the laser loop (the loop's
+  time less the time spent in halo exchanges and collectives, per rank);
+- the halo exchange between two ranks as ``alpha + beta * bytes`` (a least-squares fit
+  over messages of 1k to 128k doubles), and the latency of the step's small collective;
+
+then models one step of a rank holding a slab of ``N / P`` particles of a lattice whose
+slab-axis planes hold ``A`` particles, with ghost layers ``g`` planes deep (``2h/dx``
+rounded up):
+
+    T(P) = c N / P + m (alpha + beta 8 g A) + k alpha_c ceil(log2 P)
+
+(``m`` = 2 exchanges a step, both neighbours, of the field; the removal's label halo is
+1 byte a ghost and is counted in the same ``m``; ``k`` = 2 collectives a step). It
+prints strong scaling of the 203k, 672k and 1.6M scenes and weak scaling at a fixed
+number of particles per rank (the sheet growing along the slab axis, and growing in all
+three directions), with the rank count at which the halo costs as much as the compute,
+and the largest rank count slabs allow (one slab at least ``g`` planes thick). Between
+nodes ``alpha`` and ``beta`` are the network's: ``--alpha-us`` and ``--beta-gbs`` set
+them (defaults: the values measured here, shared memory).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+import psph
+from psph.cases import sheet
+from psph.parallel import world
+
+SCENES = {"203k": (41, 81, 61, 1.5), "672k": (61, 121, 91, 1.5), "1.6M": (81, 161, 121, 1.25)}
+"""(nx, ny, nz, h/dx) of the laser scenes; slabs along y, so A = nx * nz."""
+
+
+def exchange_fit(comm, sizes=(1024, 4096, 16384, 65536, 131072), repeats=400):
+    """``(alpha, beta)`` of a two-way exchange of ``n`` doubles, seconds and s/byte."""
+    peer = 1 - comm.rank
+    times = []
+    for n in sizes:
+        a, b = np.random.rand(n), np.empty(n)
+        comm.exchange({peer: a}, {peer: b})
+        comm.barrier()
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            comm.exchange({peer: a}, {peer: b})
+        times.append((time.perf_counter() - t0) / repeats)
+    nbytes = 8.0 * np.array(sizes)
+    beta, alpha = np.polyfit(nbytes, times, 1)
+    return max(alpha, 0.0), beta
+
+
+def collective_latency(comm, repeats=2000):
+    x = np.zeros(14)
+    comm.sum_and_max(x[:9], x[9:])
+    comm.barrier()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        comm.sum_and_max(x[:9], x[9:])
+    return (time.perf_counter() - t0) / repeats
+
+
+BEAM_WORK = ("removal", "refresh", "laser")
+"""Timers of the work that happens only where the beam is (the hole and its rim)."""
+
+
+def compute_cost(comm, scene):
+    """Measure the loop: ``c`` (seconds per owned particle and step of the work spread
+    over the whole sheet, less the halo and collectives), ``w`` (seconds per step of the
+    work done only around the beam, summed over ranks), the width along the slab axis
+    of the zone that work lies in (the removed particles' extent, plus the support on
+    each side), the sheet's length along it, and the step count."""
+    cfg = psph.load(scene, ['output.dir=""']).config
+    sim = sheet.Simulation(cfg, comm)
+    spent = {"comm": 0.0}
+    for obj, name in ((sim.halo, "update"), (sim.comm, "sum_array"), (sim.comm, "sum_and_max")):
+        f = getattr(obj, name)
+
+        def timed(*a, _f=f):
+            t0 = time.perf_counter()
+            r = _f(*a)
+            spent["comm"] += time.perf_counter() - t0
+            return r
+
+        setattr(obj, name, timed)
+    comm.barrier()
+    t0 = time.perf_counter()
+    for _ in range(sim.steps):
+        sim.step()
+    loop = time.perf_counter() - t0
+    beam = sum(sim.timers[k] for k in BEAM_WORK)
+    n = sim.particles.n_owned
+    c = comm.max((loop - spent["comm"] - beam) / sim.steps / n)
+    w = comm.sum(beam) / sim.steps
+    axis = cfg.parallel.slab_axis
+    y = sim.particles.positions[:n][sim.label[:n] == 3, axis]
+    lo = comm.min(float(y.min()) if y.size else np.inf)
+    hi = comm.max(float(y.max()) if y.size else -np.inf)
+    lat = sim.lattice
+    zone = (hi - lo) + 2 * 2 * sim.operator.h if hi >= lo else 0.0
+    return c, w, zone, lat.hi[axis] - lat.lo[axis], sim.steps, loop
+
+
+def busiest_share(length, zone, p):
+    """The largest part of a zone ``zone`` wide, centred on a sheet ``length`` long, that
+    one of ``p`` equal slabs holds."""
+    if zone <= 0:
+        return 0.0
+    a, b = 0.5 * (length - zone), 0.5 * (length + zone)
+    return max(max(0.0, min(b, (k + 1) * length / p) - max(a, k * length / p))
+               for k in range(p)) / zone
+
+
+def step_time(c, w, n, p, area, g, alpha, beta, alpha_c, zone_share):
+    """``(compute, beam work, halo and collectives)`` of the busiest rank, per step."""
+    halo = 0.0 if p == 1 else 2 * (alpha + beta * (8 + 1) * g * area)
+    coll = 0.0 if p == 1 else 2 * alpha_c * math.ceil(math.log2(p))
+    return c * n / p, w * zone_share, halo + coll
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="laser_203k")
+    ap.add_argument("--alpha-us", type=float, help="network latency (default: measured)")
+    ap.add_argument("--beta-gbs", type=float, help="network bandwidth (default: measured)")
+    ap.add_argument("--per-rank", type=int, default=100_000, help="weak scaling: particles a rank")
+    args = ap.parse_args()
+    comm = world()
+    if comm.size != 2:
+        raise SystemExit("run with mpirun -n 2")
+    alpha, beta = exchange_fit(comm)
+    alpha_c = collective_latency(comm)
+    c, w, zone, length, steps, loop = compute_cost(comm, args.scene)
+    if not comm.is_root:
+        return
+    if args.alpha_us is not None:
+        alpha = args.alpha_us * 1e-6
+    if args.beta_gbs is not None:
+        beta = 1.0 / (args.beta_gbs * 1e9)
+    print(f"measured on 2 ranks ({args.scene}, {steps} steps, loop {loop:.2f} s): work over "
+          f"the whole sheet c = {c * 1e9:.1f} ns per particle-step; work around the beam "
+          f"({', '.join(BEAM_WORK)}) w = {w * 1e3:.2f} ms a step, in a zone "
+          f"{zone * 1e6:.0f} um wide of the {length * 1e6:.0f} um along the slab axis; "
+          f"exchange alpha = {alpha * 1e6:.1f} us, beta = {1e-9 / beta:.2f} GB/s; "
+          f"collective {alpha_c * 1e6:.1f} us")
+    print("\nStrong scaling (model), the beam's zone split over the slabs it spans")
+    print("| scene | particles | ranks | spread work (ms) | beam work, busiest rank (ms) | "
+          "halo + collectives (ms) | step (ms) | speedup | efficiency |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, (nx, ny, nz, hdx) in SCENES.items():
+        n, area, g = nx * ny * nz, nx * nz, math.ceil(2 * hdx)
+        scale = n / (41 * 81 * 61)  # the beam's work grows with the particles around it
+        t1 = sum(step_time(c, w * scale, n, 1, area, g, alpha, beta, alpha_c, 1.0))
+        for p in (1, 2, 4, 8, 16, 27, 40, 53):
+            if ny // p < g:
+                break
+            share = busiest_share(length, zone, p)
+            parts = step_time(c, w * scale, n, p, area, g, alpha, beta, alpha_c, share)
+            t = sum(parts)
+            print(f"| {name} | {n:,} | {p} | {parts[0] * 1e3:.2f} | {parts[1] * 1e3:.2f} | "
+                  f"{parts[2] * 1e3:.3f} | {t * 1e3:.2f} | {t1 / t:.1f} | {t1 / (p * t):.2f} |")
+        print(f"| {name} | | at most {ny // g} ranks: a slab must be at least {g} planes "
+              f"(the ghost width) thick | | | | | | |")
+    print(f"\nWeak scaling (model) of the work spread over the sheet, {args.per_rank:,} "
+          "particles a rank (a scene whose localised work grows with it: several beams, "
+          "a scanned beam)")
+    print("| ranks | growing along the slab axis: halo share | efficiency | growing in all "
+          "three directions: halo share | efficiency | slab thickness (planes) |")
+    print("|---|---|---|---|---|---|")
+    nx, ny, nz, hdx = SCENES["203k"]
+    g = math.ceil(2 * hdx)
+    base_area = nx * nz * (args.per_rank / (nx * ny * nz)) ** (2 / 3)
+    for p in (1, 2, 8, 64, 512, 4096):
+        n = args.per_rank * p
+        comp, _, along = step_time(c, 0.0, n, p, base_area, g, alpha, beta, alpha_c, 0.0)
+        area = base_area * p ** (2 / 3)
+        _, _, iso = step_time(c, 0.0, n, p, area, g, alpha, beta, alpha_c, 0.0)
+        thick = n / area / p
+        flag = "" if thick >= g else " (thinner than the ghost width: slabs no longer work)"
+        print(f"| {p} | {along / (comp + along):.3f} | {comp / (comp + along):.2f} | "
+              f"{iso / (comp + iso):.3f} | {comp / (comp + iso):.2f} | {thick:.1f}{flag} |")
+
+
+if __name__ == "__main__":
+    main()
