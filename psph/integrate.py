@@ -1,8 +1,10 @@
 """Explicit time integrators and the time-step plan.
 
-``rate(field, t, out)`` evaluates ``dT/dt`` for the owned particles into ``out``; it
-refreshes the ghosts of ``field`` itself (halo exchange), so an integrator only does
-owned-particle arithmetic. Particles whose rate is always zero (empty operator rows,
+``rate(field, t, out)`` evaluates ``dT/dt`` for the owned particles into ``out`` and
+sees to the ghosts of ``field`` itself (a halo exchange; the sheet case skips it for its
+own state array, whose ghosts it keeps current between steps), so an integrator only
+does owned-particle arithmetic, and must call ``rate`` on its state array only before
+it changes it. Particles whose rate is always zero (empty operator rows,
 e.g. a fixed outer layer) keep their values.
 """
 

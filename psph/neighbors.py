@@ -5,8 +5,8 @@ every local particle, owned and ghost. A pair ``(i, j)``, ``j != i``, is a neigh
 pair when ``r_ij < radius (1 - PAIR_MARGIN)``, with ``r_ij^2`` computed as
 ``dx*dx + dy*dy + dz*dz`` from the coordinate differences. Pairs at the support radius
 are left out, also those that rounding puts a few ulps inside it: both kernels and
-their first derivatives vanish there, so no scheme loses anything, and every lattice
-row has the same neighbour pattern wherever it lies (which
+their first derivatives vanish there, so no scheme loses anything, and every bulk row
+of a lattice has the same neighbour pattern wherever it lies (which
 :meth:`psph.operator.LaplacianOperator.use_template` relies on).
 
 Within a row the columns are sorted by global id. Every sum over a row therefore runs

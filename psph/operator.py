@@ -111,7 +111,7 @@ class LaplacianOperator:
         results independent of the rank count, pass the same row's weights on every
         rank (rows' weights are themselves rank-independent).
         """
-        t = np.ascontiguousarray(weights, dtype=np.float64)
+        t = np.array(weights, dtype=np.float64, copy=True)  # never a view of self.val
         self.regular = np.zeros(self.n_rows, dtype=np.bool_)
         if t.size:
             _match_template(self.ptr, self.end, self.val, t,

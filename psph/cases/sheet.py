@@ -253,7 +253,13 @@ SECTIONS = {
 
 # --- the simulation -----------------------------------------------------------------
 class Simulation:
-    """Set up once (lattice, neighbours, weights, effects), then :meth:`step`."""
+    """Set up once (lattice, neighbours, weights, effects), then :meth:`step`.
+
+    ``field`` holds the owned temperatures, then the ghosts'. Between steps the ghosts
+    are current (set-up, every step's end and a restart see to it), and the first rate
+    evaluation of a step relies on it: code that writes ``field[:n_owned]`` from outside
+    on several ranks must call ``halo.update(field)`` before the next :meth:`step`.
+    """
 
     def __init__(self, config: Sheet, comm):
         self.config = config
@@ -411,10 +417,12 @@ class Simulation:
     def step(self) -> dict:
         """Advance one step; return this step's diagnostics row (the same on every rank).
 
-        Three collectives per step, four on a step that removes material: the halo
-        exchange of the new field (so the updates see current ghosts, and the next
-        step's first rate needs none), one sum of the watchdog flag with the updates'
-        own figures, the label halo of a removal, and one reduction of the diagnostics.
+        After the integrator's own halo exchanges (none for Euler, three for RK4), a
+        step synchronises the ranks three times, four on a step that removes material:
+        the halo exchange of the new field (so the updates see current ghosts, and the
+        next step's first rate needs none), one sum of the watchdog flag with the
+        updates' own figures, the label halo of a removal, and one reduction of the
+        diagnostics.
         """
         n = self.particles.n_owned
         dt = self.dt
@@ -432,11 +440,15 @@ class Simulation:
         self.t = t_new = self.step_index * dt
         wd = self.config.watchdog
         bad = _first_bad(self.field, self.label, n, wd.min_temperature, wd.max_temperature)
-        t1 = _time.perf_counter()
-        figures = [[float(bad >= 0)]] + [u.local_figures(self.field) for u in self.updates]
+        figures = [[float(bad >= 0)]]
+        for update in self.updates:
+            t1 = _time.perf_counter()
+            figures.append(update.local_figures(self.field))
+            self.timers[update.name] += _time.perf_counter() - t1
         totals = self.comm.sum_array([x for part in figures for x in part])
         if totals[0] > 0:  # stop before removal acts on the bad field
             self._fail(bad)
+        t1 = _time.perf_counter()  # the sum's wait for the slowest rank is no effect's
         removed_now = 0
         start = 1
         for update, part in zip(self.updates, figures[1:]):
@@ -518,6 +530,7 @@ class Simulation:
             parts[effect.name] = np.zeros(n)
             effect.add_rate(field, self.t - self.dt, parts[effect.name])
         field[:n] = failed
+        self.halo.update(field)
         message = self._describe(bad, parts) if bad >= 0 else None
         messages = [m for m in self.comm.allgather(message) if m]
         raise WatchdogError(messages[0])
@@ -651,6 +664,7 @@ def run(config: Sheet, comm, keep_fields: bool = False, progress=None, restart=N
         series.close()
         fields = gather_fields(sim)  # collective, like summarise: every rank calls both
         summary = summarise(sim, series, _time.perf_counter() - t_loop)
+        summary["memory"] = peak_memory(comm)  # collective: before the root-only branch
         if out_dir is not None and comm.is_root:
             failure = {"error": str(exc), "step": sim.step_index, "time": sim.t,
                        "summary": summary}
@@ -734,7 +748,8 @@ def peak_memory(comm) -> dict:
     """Peak resident memory of every rank so far, in GB, and their sum (collective)."""
     import resource
 
-    ranks = comm.allgather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6)
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    ranks = comm.allgather(kib * 1024 / 1e9)
     return {"peak_rss_gb": [round(r, 3) for r in ranks], "total_gb": round(sum(ranks), 3)}
 
 
