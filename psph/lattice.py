@@ -172,3 +172,9 @@ def _hash_offsets(gid, seed, amplitude):
             u = (_splitmix64(key) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
             out[i, a] = (2.0 * u - 1.0) * amplitude
     return out
+
+
+def hash_uniform(gid, seed: int) -> np.ndarray:
+    """One uniform number in [-1, 1) per global id, a pure function of ``(seed, gid)``
+    (the same on any rank layout)."""
+    return _hash_offsets(np.ascontiguousarray(gid, dtype=np.int64), np.uint64(seed), 1.0)[:, 0]

@@ -107,7 +107,7 @@ def test_unknown_scene_is_named():
          "effects.laser.end = 5e-05 s must be after effects.laser.start = 0.0001 s"),
         (["--set", "effects.laser.profile='flat'"],
          "effects.laser.profile = 'flat' is not known; choose one of 'as_printed', 'normalised'"),
-        (["--chi", "2.0"], "numerics.chi = 2.0 is above the stability limit chi <= 0.3694 of the euler"),
+        (["--chi", "2.0"], "numerics.chi = 2.0 is above the stability limit chi <= "),
         (["--out", "/proc/psph-out"], "output.dir = '/proc/psph-out' cannot be written"),
         (["--out", "README.md/out"], "output.dir = 'README.md/out' cannot be created"),
         (["--set", "parallel.slab_axis=2"], "parallel.slab_axis = 2 is not known; choose one of 0, 1"),

@@ -88,3 +88,16 @@ def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):
         sheet.run(config, comm)
     messages = comm.allgather(str(info.value))
     assert all(m == messages[0] for m in messages) and "particle gid" in messages[0]
+
+
+def test_the_stable_step_does_not_depend_on_the_rank_count(comm):
+    """The power method starts from a hash of the global ids: 2 ranks give 1 rank's
+    estimate to round-off (the sums over ranks are split differently)."""
+    import psph
+    from psph.cases import sheet
+
+    config = psph.load("laser_27k", ['output.dir=""']).config
+    many = sheet.Simulation(config, comm).stability
+    solo = sheet.Simulation(config, comm.split(comm.rank)).stability
+    assert abs(many["power_estimate"] - solo["power_estimate"]) <= 1e-10 * solo["power_estimate"]
+    assert many["gershgorin_bound"] == solo["gershgorin_bound"]

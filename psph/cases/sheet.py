@@ -28,12 +28,12 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from psph import checks, effects, labels
+from psph import checks, effects, labels, spectrum
 from psph.diagnostics import EnergyLedger, TimeSeries
 from psph.effects.laser import LaserParams
 from psph.effects.losses import ConvectionParams, RadiationParams
 from psph.effects.removal import RemovalParams
-from psph.integrate import INTEGRATORS, diffusion_time_step, make_integrator, plan_steps
+from psph.integrate import INTEGRATORS, RKC, diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import KERNELS, SUPPORT_FACTOR
 from psph.lattice import Lattice
 from psph.log import logger
@@ -46,6 +46,7 @@ from psph.schemes import SCHEMES
 WALLS = ("mirror", "one_sided")
 MAX_STEPS = 10_000_000
 TRUNCATED_ROWS = ("surface_scheme", "scheme")
+STABILITY_ESTIMATES = ("power", "gershgorin")
 
 
 class SetupError(ValueError):
@@ -119,6 +120,8 @@ class Numerics:
     accept_unstable: bool = False  # run even if chi is above the stability limit
     auto_chi: bool = False  # lower chi to the stability limit instead of refusing to run
     template: bool = True  # bulk rows share one template row's weights (a faster product)
+    stability_estimate: str = "power"  # or "gershgorin": how chi_stable is found
+    rkc_stages: int = 0  # integrator "rkc": stages a step; 0: the fewest stable ones
 
     def __post_init__(self):
         s = "numerics"
@@ -133,6 +136,7 @@ class Numerics:
         checks.choice(s, "volumes", self.volumes, VOLUMES)
         checks.choice(s, "walls", self.walls, WALLS)
         checks.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
+        checks.choice(s, "stability_estimate", self.stability_estimate, STABILITY_ESTIMATES)
         if self.walls == "mirror" and self.volumes != "cell":
             raise ValueError(
                 f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "
@@ -140,6 +144,12 @@ class Numerics:
                 f"use walls = 'one_sided' with volumes = {self.volumes!r}"
             )
         checks.positive(s, self, "h_over_dx", "chi", "cond_limit")
+        if not (isinstance(self.rkc_stages, int) and not isinstance(self.rkc_stages, bool)
+                and (self.rkc_stages == 0 or self.rkc_stages >= 2)):
+            raise ValueError(
+                f"numerics.rkc_stages = {self.rkc_stages!r}: use 0 (the fewest stages that "
+                f"are stable at numerics.chi) or a whole number of at least 2"
+            )
         if not self.h_over_dx > 0.5:
             raise ValueError(
                 f"numerics.h_over_dx = {self.h_over_dx!r} gives a support 2h of at most dx: "
@@ -312,7 +322,8 @@ class Simulation:
         self.removed_temperature = np.full(n, np.nan)
         self.ledger = EnergyLedger()
         self.changed = np.zeros(n, dtype=np.bool_)  # owned rows whose support changed
-        self.integrator = make_integrator(num.integrator, n, p.n_local)
+        self.integrator = make_integrator(num.integrator, n, p.n_local,
+                                          self.stability["stages"] or 0)
         self.effects = effects.build(config.effects.named(), self)
         self.sources = [e for e in self.effects if e.kind == "source"]
         self.updates = [e for e in self.effects if e.kind == "update"]
@@ -341,30 +352,30 @@ class Simulation:
                                                         self.lattice.counts), self.comm)
 
     def _stability(self) -> dict:
-        """The largest stable ``chi`` of the integrator for this operator.
-
-        Every eigenvalue of ``alpha lap`` has ``|lambda| <= alpha B`` (Gershgorin bound
-        ``B``), so the step is stable on the real axis when ``dt alpha B <= L``, the
-        integrator's real stability interval: ``chi_stable = L / (B dx^2)``.
-        """
+        """The largest stable ``chi`` of the integrator for this operator
+        (:func:`psph.spectrum.stability`: the power method, capped by the Gershgorin
+        bound; ``numerics.stability_estimate = "gershgorin"`` uses the bound alone)."""
         num = self.config.numerics
-        bound = self.comm.max(self.operator.stability_bound())
-        limit = INTEGRATORS[str(num.integrator).lower()].real_stability_limit
-        chi_stable = limit / (bound * self.dx**2) if bound > 0 else math.inf
-        chi = num.chi
-        if num.auto_chi and chi > chi_stable:
-            digits = 2 - math.floor(math.log10(chi_stable))  # 3 significant digits, down
-            chi = math.floor(chi_stable * 10.0**digits) / 10.0**digits
-        elif chi > chi_stable and not num.accept_unstable:
-            raise SetupError(
-                f"numerics.chi = {num.chi!r} is above the stability limit chi <= "
-                f"{chi_stable:.4g} of the {num.integrator} integrator for this operator "
-                f"({num.scheme}/{num.surface_scheme}, {num.kernel}, h = {num.h_over_dx} dx; "
-                f"Gershgorin bound {bound:.4g} /m^2); lower numerics.chi, or set "
-                f"numerics.accept_unstable = true to run anyway"
-            )
-        return {"gershgorin_bound": bound, "chi_stable": chi_stable, "chi": chi,
-                "chi_requested": num.chi}
+        st = spectrum.spectral_bounds(self.operator, self.halo, self.comm, self.particles.gid,
+                                      power=num.stability_estimate == "power")
+        stages = None
+        if num.integrator == "rkc":  # as many stages as the scene's chi needs, or its own
+            need = num.chi * st["spectral_bound"] * self.dx**2  # dt alpha |lambda|_max
+            stages = num.rkc_stages or RKC.stages_for(need)
+            interval = RKC.interval(stages)
+        else:
+            interval = INTEGRATORS[num.integrator].real_stability_limit
+        st = spectrum.chi_limits(st, interval, self.dx)
+        st["stages"] = stages
+        chi, problem = spectrum.choose_chi(
+            num.chi, st, num.accept_unstable, num.auto_chi,
+            f"the {num.integrator} integrator for this operator ({num.scheme}/"
+            f"{num.surface_scheme}, {num.kernel}, h = {num.h_over_dx} dx)")
+        if problem:
+            raise SetupError(f"numerics.{problem}; lower numerics.chi, or set "
+                             f"numerics.auto_chi = true to lower it to the limit, or "
+                             f"numerics.accept_unstable = true to run anyway")
+        return {**st, "chi": chi, "chi_requested": num.chi}
 
     def rebuilt_rows_bound(self, local_bound):
         """Record the Gershgorin bound of rows just rebuilt on this rank (local).
@@ -378,12 +389,15 @@ class Simulation:
         self._rebuilt_bound = max(self._rebuilt_bound, float(local_bound))
 
     def _check_bound(self, bound):
+        """A rebuilt row whose Gershgorin disc is larger than every row's at set-up may
+        carry eigenvalues beyond the set-up spectrum: scale the spectral bound by the
+        ratio (a heuristic; the watchdog stops a run that actually blows up)."""
         st = self.stability
         if bound <= st["gershgorin_bound"]:
             return
+        st["spectral_bound"] *= bound / st["gershgorin_bound"]
         st["gershgorin_bound"] = bound
-        limit = INTEGRATORS[self.config.numerics.integrator].real_stability_limit
-        st["chi_stable"] = limit / (bound * self.dx**2)
+        st["chi_stable"] = st["stability_interval"] / (st["spectral_bound"] * self.dx**2)
         if st["chi"] > st["chi_stable"] and "unstable_from_step" not in st:
             st["unstable_from_step"] = self.step_index
             if self.comm.is_root:  # the same on every rank: say it once
