@@ -203,6 +203,22 @@ def share_template(op, row, comm) -> int:
     return comm.sum(op.use_template(weights))
 
 
+def conditioning(op, comm) -> dict:
+    """The distribution over all ranks of the correction matrices' 1-norm condition
+    numbers: ``min``, ``median``, ``max``, ``over_limit`` (above ``op.cond_limit``) and
+    ``fallback`` (rows that fell back to PSE); BSH and PSE rows count 1 (nothing to
+    invert). Collective."""
+    parts = comm.gather(op.cond[~np.isnan(op.cond)])
+    stats = None
+    if comm.is_root:
+        c = np.concatenate(parts)
+        stats = ({"min": float(c.min()), "median": float(np.median(c)), "max": float(c.max()),
+                  "over_limit": int(np.count_nonzero(c > op.cond_limit))} if c.size else {})
+    stats = comm.bcast(stats)
+    stats["fallback"] = comm.sum(int(np.count_nonzero(op.fallback)))
+    return stats
+
+
 def assemble_operator(
     positions,
     volume,

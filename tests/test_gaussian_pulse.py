@@ -80,3 +80,13 @@ def test_exact_solution_is_normalised():
     g = np.linspace(-5, 5, 101)
     x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
     assert np.sum(exact(x, 0.3)) * 0.1**3 == pytest.approx(1.0, rel=1e-9)
+
+
+def test_the_result_reports_the_conditioning_of_the_correction_matrices(comm):
+    """Min <= median <= max of the 1-norm condition numbers over every corrected row, none
+    above the limit on this cloud, the fallback count; 1 for BSH (no matrix to invert)."""
+    fmfs = run(GaussianPulse(scheme="FMFS", dx=1.0), comm)["conditioning"]
+    assert 1.0 < fmfs["min"] <= fmfs["median"] <= fmfs["max"] < 1e8
+    assert fmfs["over_limit"] == 0 and fmfs["fallback"] == 0
+    bsh = run(GaussianPulse(scheme="BSH", dx=1.0), comm)["conditioning"]
+    assert bsh["min"] == bsh["max"] == 1.0 and bsh["fallback"] == 0

@@ -23,7 +23,7 @@ from psph.integrate import diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.lattice import Lattice
 from psph.neighbors import build_neighbor_list
-from psph.operator import DEFAULT_COND_LIMIT, assemble_operator
+from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning
 from psph.parallel import distribute_lattice
 from psph.schemes import scheme_name
 
@@ -127,6 +127,7 @@ def run(config: GaussianPulse, comm, keep_field: bool = False) -> dict:
         "nnz": comm.sum(summary["nnz"]),
         "fallback": comm.sum(summary["fallback"]),
         "cond_max": comm.max(summary["cond_max"]),
+        "conditioning": conditioning(operator, comm),
         "time_lattice": comm.max(t_lattice - t_start),
         "time_neighbors": comm.max(t_neighbors - t_lattice),
         "time_weights": comm.max(t_weights - t_neighbors),

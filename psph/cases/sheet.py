@@ -38,7 +38,7 @@ from psph.kernels import KERNELS, SUPPORT_FACTOR
 from psph.lattice import Lattice
 from psph.log import logger
 from psph.neighbors import build_neighbor_list
-from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, share_template
+from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning, share_template
 from psph.parallel import distribute_lattice
 from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
@@ -722,14 +722,7 @@ def summarise(sim, series, loop_time) -> dict:
     comm = sim.comm
     last = series.rows[-1] if series.rows else {}
     op = sim.operator.summary()
-    cond = comm.gather(sim.operator.cond[~np.isnan(sim.operator.cond)])
-    cond_stats = None
-    if comm.is_root:
-        c = np.concatenate(cond)
-        cond_stats = {"min": float(c.min()), "median": float(np.median(c)),
-                      "max": float(c.max()), "over_limit": int(np.count_nonzero(
-                          c > sim.config.numerics.cond_limit))} if c.size else {}
-    cond_stats = comm.bcast(cond_stats)
+    cond_stats = conditioning(sim.operator, comm)
     timers = {name: comm.max(value) for name, value in sorted(sim.timers.items())}
     num = sim.config.numerics
     return {
