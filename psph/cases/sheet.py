@@ -353,7 +353,7 @@ class Simulation:
 
     def _stability(self) -> dict:
         """The largest stable ``chi`` of the integrator for this operator
-        (:func:`psph.spectrum.stability`: the power method, capped by the Gershgorin
+        (:func:`psph.spectrum.spectral_bounds`: the power method, capped by the Gershgorin
         bound; ``numerics.stability_estimate = "gershgorin"`` uses the bound alone)."""
         num = self.config.numerics
         st = spectrum.spectral_bounds(self.operator, self.halo, self.comm, self.particles.gid,
