@@ -91,6 +91,19 @@ class LaplacianOperator:
         """``(columns, weights)`` of row ``i``."""
         return self.col[self.ptr[i] : self.end[i]], self.val[self.ptr[i] : self.end[i]]
 
+    def matrix(self):
+        """The operator as a scipy CSR matrix over the local rows and columns,
+        ``L_ij = w_ij - delta_ij sum_k w_ik`` (on one rank, the whole operator; for
+        eigenvalue analyses)."""
+        import scipy.sparse as sp
+
+        slots, rows = self.entries()
+        n = self.n_rows
+        w = sp.csr_matrix((self.val[slots], (rows, self.col[slots].astype(np.int64))),
+                          shape=(n, max(n, int(self.col[slots].max(initial=-1)) + 1)))
+        diagonal = sp.diags(np.asarray(w.sum(axis=1)).ravel(), shape=w.shape)
+        return (w - diagonal).tocsr()
+
     def apply(self, field, out, scale=1.0):
         """``out[i] = scale * sum_j w_ij (field_j - field_i)`` for every owned row ``i``.
 
@@ -399,7 +412,10 @@ def _apply(ptr, end, col, val, regular, t, x, out, scale):
     # sums break the add chain; their order depends only on the row's column order
     # (global-id order), so results stay independent of the rank count. A regular row
     # reads its weights from the template t (in cache) instead of val: the same values
-    # (use_template made them equal) into the same partial sums, so the same bits.
+    # (use_template made them equal) into the same partial sums, so the same bits. The two
+    # loops stay separate: one loop over a weight array chosen per row was 5 to 10%
+    # slower (203k FMFS with template rows: 12.6 against 11.6 ms on 1 rank, 6.65 against
+    # 6.32 ms on 2).
     one = np.uint64(1)
     two = np.uint64(2)
     three = np.uint64(3)

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.linalg import ArpackNoConvergence, eigs
 
 from psph.lattice import Lattice
@@ -28,15 +27,6 @@ from psph.schemes import SCHEMES
 DX = 0.25
 
 
-def restricted_matrix(op, keep):
-    """``L_ij = w_ij - delta_ij sum_k w_ik`` over the rows and columns ``keep``."""
-    slots, rows = op.entries()
-    n = op.n_rows
-    w = sp.csr_matrix((op.val[slots], (rows, op.col[slots].astype(np.int64))), shape=(n, n))
-    lap = (w - sp.diags(np.asarray(w.sum(axis=1)).ravel())).tocsr()
-    return lap[keep][:, keep]
-
-
 def analyse(scheme, kernel, h_over_dx, half_width, jitter):
     lattice = Lattice((-half_width,) * 3, (half_width,) * 3, DX, jitter=jitter, seed=12345)
     pos, gid, face = lattice.generate()
@@ -45,7 +35,7 @@ def analyse(scheme, kernel, h_over_dx, half_width, jitter):
     op = assemble_operator(pos, np.full(len(pos), DX**3), nl, scheme, kernel, h, DX,
                            active_rows=~face)
     keep = np.flatnonzero(~face)
-    a = restricted_matrix(op, keep)
+    a = op.matrix()[keep][:, keep]  # the fixed layer is a Dirichlet boundary
     rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
     try:
         values, vectors = eigs(a, k=3, which="LR", tol=1e-8, maxiter=50000)

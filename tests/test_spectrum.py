@@ -11,7 +11,6 @@ spline at h = 1.5 dx, stabilised (RK4).
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 from scipy.sparse.linalg import eigs
 
 from psph.cases import sheet
@@ -35,19 +34,11 @@ def conduction_only(*overrides):
     return only(config("laser_27k", *SMALL, *overrides))
 
 
-def global_matrix(op):
-    """The operator as a scipy matrix, ``L_ij = w_ij - delta_ij sum_k w_ik`` (one rank)."""
-    slots, rows = op.entries()
-    n = op.n_rows
-    w = sp.csr_matrix((op.val[slots], (rows, op.col[slots].astype(np.int64))), shape=(n, n))
-    return (w - sp.diags(np.asarray(w.sum(axis=1)).ravel())).tocsr()
-
-
 @pytest.mark.parametrize("name", OPERATORS)
 def test_the_power_estimate_is_just_below_the_spectral_radius(name):
     sim = sheet.Simulation(conduction_only(*OPERATORS[name]), SELF)
     st = sim.stability
-    rho = np.abs(eigs(global_matrix(sim.operator), k=4, which="LM", tol=1e-10,
+    rho = np.abs(eigs(sim.operator.matrix(), k=4, which="LM", tol=1e-10,
                       return_eigenvectors=False)).max()
     assert 0.98 * rho <= st["power_estimate"] <= rho * (1 + 1e-9)
     assert st["gershgorin_bound"] >= rho * (1 - 1e-12)

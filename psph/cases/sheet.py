@@ -300,7 +300,8 @@ class Simulation:
             stabilise=num.stabilise,
         )
         del neighbors
-        self.template_rows = self._share_template() if num.template else 0
+        if num.template:
+            self._share_template()
         t_weights = _time.perf_counter()
 
         self.alpha = mat.diffusivity

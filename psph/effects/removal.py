@@ -18,6 +18,7 @@ from numba import njit
 
 from psph import checks, labels
 from psph.labels import REMOVED
+from psph.operator import concatenated_ranges
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,8 @@ class Removal:
         if ghosts.size == 0:
             return rows
         ptr, owners = self._ghost_rows
-        return np.union1d(rows, _concatenate_lists(ptr, owners, ghosts))
+        slots, _ = concatenated_ranges(ptr[ghosts], ptr[ghosts + 1])
+        return np.union1d(rows, owners[slots])
 
     @staticmethod
     def _ghost_to_rows(op, n_owned, n_local):
@@ -138,17 +140,3 @@ def _mark_molten(field, label, melting, n_owned, molten):
             count += 1
     return gone[:count]
 
-
-@njit(cache=True)
-def _concatenate_lists(ptr, items, which):
-    """``items[ptr[w]:ptr[w + 1]]`` for every ``w`` in ``which``, concatenated."""
-    total = 0
-    for w in which:
-        total += ptr[w + 1] - ptr[w]
-    out = np.empty(total, dtype=items.dtype)
-    k = 0
-    for w in which:
-        for m in range(ptr[w], ptr[w + 1]):
-            out[k] = items[m]
-            k += 1
-    return out
