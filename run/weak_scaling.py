@@ -39,8 +39,13 @@ import psph
 from psph.cases import sheet
 from psph.parallel import world
 
-SCENES = {"203k": (41, 81, 61, 1.5), "672k": (61, 121, 91, 1.5), "1.6M": (81, 161, 121, 1.25)}
-"""(nx, ny, nz, h/dx) of the laser scenes; slabs along y, so A = nx * nz."""
+SCENES = {"203k": "laser_203k", "672k": "laser_672k", "1.6M": "laser_1600k"}
+
+
+def scene_shape(scene):
+    """``(nx, ny, nz, h/dx)`` of a laser scene's lattice; slabs along y, so A = nx * nz."""
+    cfg = psph.load(scene).config
+    return (*cfg.domain.lattice().counts, cfg.numerics.h_over_dx)
 
 
 def exchange_fit(comm, sizes=(1024, 4096, 16384, 65536, 131072), repeats=400):
@@ -157,7 +162,8 @@ def main():
     print("| scene | particles | ranks | spread work (ms) | beam work, busiest rank (ms) | "
           "halo + collectives (ms) | step (ms) | speedup | efficiency |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, (nx, ny, nz, hdx) in SCENES.items():
+    for name, scene in SCENES.items():
+        nx, ny, nz, hdx = scene_shape(scene)
         n, area, g = nx * ny * nz, nx * nz, math.ceil(2 * hdx)
         scale = n / (41 * 81 * 61)  # the beam's work grows with the particles around it
         t1 = sum(step_time(c, w * scale, n, 1, area, g, alpha, beta, alpha_c, 1.0))
@@ -177,7 +183,7 @@ def main():
     print("| ranks | growing along the slab axis: halo share | efficiency | growing in all "
           "three directions: halo share | efficiency | slab thickness (planes) |")
     print("|---|---|---|---|---|---|")
-    nx, ny, nz, hdx = SCENES["203k"]
+    nx, ny, nz, hdx = scene_shape(SCENES["203k"])
     g = math.ceil(2 * hdx)
     base_area = nx * nz * (args.per_rank / (nx * ny * nz)) ** (2 / 3)
     for p in (1, 2, 8, 64, 512, 4096):
