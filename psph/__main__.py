@@ -122,7 +122,10 @@ def _run_pulse(scene, args, comm) -> int:
         return 0
     from psph.cases import gaussian_pulse
 
-    result = gaussian_pulse.run(scene.config, comm)
+    try:
+        result = gaussian_pulse.run(scene.config, comm)
+    except gaussian_pulse.UnstableStep as exc:  # raised on every rank alike
+        return _fail(comm, str(exc), EXIT_BAD_INPUT)
     if comm.is_root:
         print(format_pulse(result))
         _write_json(args.json, result)
@@ -184,11 +187,15 @@ def format_pulse(r: dict) -> str:
     return (
         f"Gaussian pulse: {r['scheme']} {r['kernel']} h={r['h_over_dx']}dx dx={r['dx']} "
         f"{r['arrangement']} {r['integrator']} on {r['ranks']} rank(s)\n"
-        f"  particles {r['particles']} (updated {r['updated']}), nnz {r['nnz']}, "
-        f"fallback {r['fallback']}, steps {r['steps']} (dt {r['dt']:.6g}, t_end {r['t_end']:.6g})\n"
+        f"  particles {r['particles']} (updated {r['updated']}; {r['boundary_rows_pse']} "
+        f"one-sided rows with PSE), nnz {r['nnz']}, fallback {r['fallback']}, "
+        f"blend {r['blend']:g} {r['blend_scheme'] if r['blend'] else ''}\n"
+        f"  steps {r['steps']} (dt {r['dt']:.6g}, t_end {r['t_end']:.6g}); chi "
+        f"{r['stability']['chi']} (stable up to {r['stability']['chi_stable']:.3g})\n"
         f"  L2 error {r['L2']:.4e}   Linf error {r['Linf']:.4e}\n"
         f"  time: setup {r['time_setup']:.3f} s (lattice {r['time_lattice']:.3f}, "
-        f"neighbours {r['time_neighbors']:.3f}, weights {r['time_weights']:.3f}), "
+        f"neighbours {r['time_neighbors']:.3f}, weights {r['time_weights']:.3f}, "
+        f"stable step {r['time_stability']:.3f}), "
         f"loop {r['time_loop']:.3f} s"
     )
 

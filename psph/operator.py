@@ -31,7 +31,7 @@ from numba import njit
 
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.schemes import CORRECTED, assemble_weights, pse, scheme_name
-from psph.schemes.stability import pse_blend
+from psph.schemes.stability import blend_for
 
 DEFAULT_COND_LIMIT = 1e8
 """Largest accepted 1-norm condition number of a correction matrix."""
@@ -61,7 +61,8 @@ class LaplacianOperator:
     surface_scheme: str = FALLBACK_SCHEME
     cond_limit: float = DEFAULT_COND_LIMIT
     mirror: tuple | None = None  # (lo, hi): box faces that reflect
-    pse_blend: float = 0.0  # fraction of PSE blended into interior rows (stability)
+    blend: float = 0.0  # fraction of blend_scheme blended into interior rows (stability)
+    blend_scheme: str = FALLBACK_SCHEME
     template: np.ndarray | None = None  # weights shared by the regular rows (none: empty)
     regular: np.ndarray | None = None  # bool per owned row: its weights are the template's
 
@@ -178,8 +179,8 @@ class LaplacianOperator:
                 continue
             assemble_weights(scheme, positions, volume, ptr, col, chosen, self.h, kid,
                              pse_scale, w, self.cond, self.mirror)
-            if scheme == self.scheme and self.pse_blend > 0.0:
-                _blend_pse(self, positions, volume, ptr, col, chosen, w, kid, pse_scale)
+            if scheme == self.scheme and self.blend > 0.0:
+                _blend(self, positions, volume, ptr, col, chosen, w, kid, pse_scale)
             if scheme in CORRECTED:
                 bad = chosen[~(self.cond[chosen] <= self.cond_limit)]
                 if bad.size:
@@ -246,6 +247,7 @@ def assemble_operator(
     surface_scheme=FALLBACK_SCHEME,
     mirror=None,
     stabilise=False,
+    cloud="lattice",
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -267,9 +269,10 @@ def assemble_operator(
     mirror:
         ``(lo, hi)`` of a box whose faces reflect for the BSH and PSE rows (insulated
         faces by mirror images; needs cell volumes), or None.
-    stabilise:
-        Blend PSE into the interior rows of a scheme whose lattice stencil has growing
-        modes (:func:`psph.schemes.stability.pse_blend`; 0 for all other schemes).
+    stabilise, cloud:
+        Blend a stable scheme into the interior rows of a scheme that has growing modes
+        on this kind of ``cloud`` (:func:`psph.schemes.stability.blend_for`): PSE on a
+        ``"lattice"``, FMFS on a ``"jittered"`` cloud; no blend for the other schemes.
     """
     scheme = scheme_name(scheme)
     kid = kernel_id(kernel)
@@ -282,7 +285,8 @@ def assemble_operator(
     if surface_rows is None:
         surface_rows = np.zeros(n_rows, dtype=np.bool_)
     surface_scheme = scheme_name(surface_scheme)
-    kernel_id(kernel)
+    partner, theta = (blend_for(scheme, kernel, float(h) / float(dx), cloud) if stabilise
+                      else (FALLBACK_SCHEME, 0.0))
     rows = np.flatnonzero(active_rows).astype(np.int64)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
@@ -292,21 +296,28 @@ def assemble_operator(
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
         fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
         surface_scheme=surface_scheme, cond_limit=float(cond_limit), mirror=mirror,
-        pse_blend=pse_blend(scheme, kernel, float(h) / float(dx)) if stabilise else 0.0,
+        blend=theta, blend_scheme=partner,
     )
     op._assemble(positions, volume, ptr, col, rows, op.val)
     return op
 
 
-def _blend_pse(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
-    """``w = (1 - theta) w + theta w_PSE`` on ``rows`` (see :mod:`psph.schemes.stability`)."""
-    theta = op.pse_blend
-    w_pse = np.zeros_like(w)
-    assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, rows, op.h, kid, pse_scale,
-                     w_pse, np.empty(op.n_rows), op.mirror)
+def _blend(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
+    """``w = (1 - theta) w + theta w_partner`` on ``rows`` (see
+    :mod:`psph.schemes.stability`). A partner row that falls back keeps PSE's weights."""
+    theta = op.blend
+    w_partner = np.zeros_like(w)
+    cond = np.full(op.n_rows, np.nan)
+    assemble_weights(op.blend_scheme, positions, volume, ptr, col, rows, op.h, kid, pse_scale,
+                     w_partner, cond, op.mirror)
+    if op.blend_scheme in CORRECTED:
+        bad = rows[~(cond[rows] <= op.cond_limit)]
+        if bad.size:
+            assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, bad, op.h, kid,
+                             pse_scale, w_partner, cond, op.mirror)
     used = np.zeros(w.shape[0], dtype=np.bool_)
     used[_slots(ptr, rows)] = True
-    w[used] = (1.0 - theta) * w[used] + theta * w_pse[used]
+    w[used] = (1.0 - theta) * w[used] + theta * w_partner[used]
 
 
 def concatenated_ranges(starts, stops):

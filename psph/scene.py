@@ -32,7 +32,9 @@ FLAT_CASES = {
         GaussianPulse,
         {
             "lattice": ["dx", "arrangement", "seed", "half_width"],
-            "numerics": ["scheme", "kernel", "h_over_dx", "integrator", "chi", "cond_limit"],
+            "numerics": ["scheme", "kernel", "h_over_dx", "integrator", "chi", "cond_limit",
+                         "boundary_rows", "stabilise", "stability_estimate",
+                         "accept_unstable", "auto_chi", "rkc_stages"],
             "time": ["t0", "tf"],
             "material": ["alpha"],
             "parallel": ["slab_axis"],

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from psph.integrate import INTEGRATORS, RKC
 from psph.lattice import hash_uniform
 
 POWER_ITERATIONS = 60
@@ -96,3 +97,26 @@ def choose_chi(chi: float, st: dict, accept_unstable: bool, auto_chi: bool, what
     return chi, (f"chi = {chi!r} is above the stability limit chi <= {limit:.4g} of {what} "
                  f"(spectral bound {st['spectral_bound']:.4g} /m^2 from the {how}; "
                  f"Gershgorin {st['gershgorin_bound']:.4g})")
+
+
+def stable_chi(op, halo, comm, gid, *, integrator: str, chi: float, dx: float,
+               rkc_stages: int = 0, power: bool = True, accept_unstable: bool = False,
+               auto_chi: bool = False, what: str = "this operator"):
+    """The stability record of ``op`` for ``integrator`` at the requested ``chi``
+    (collective; the same on every rank): :func:`spectral_bounds`, :func:`chi_limits`,
+    ``stages`` (RKC: ``rkc_stages``, or the fewest stable at ``chi``; else None), ``chi``
+    (what to run with, :func:`choose_chi`) and ``chi_requested``. Returns ``(record,
+    problem)``; ``problem`` is None or the reason to refuse the run."""
+    st = spectral_bounds(op, halo, comm, gid, power=power)
+    stages = None
+    if integrator == "rkc":  # as many stages as chi needs, or the ones asked for
+        need = chi * st["spectral_bound"] * dx * dx  # dt alpha |lambda|_max
+        stages = rkc_stages or RKC.stages_for(need)
+        interval = RKC.interval(stages)
+    else:
+        interval = INTEGRATORS[integrator].real_stability_limit
+    st = chi_limits(st, interval, dx)
+    st["stages"] = stages
+    run_chi, problem = choose_chi(chi, st, accept_unstable, auto_chi,
+                                  f"the {integrator} integrator for {what}")
+    return {**st, "chi": run_chi, "chi_requested": chi}, problem

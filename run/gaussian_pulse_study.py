@@ -1,7 +1,8 @@
 """The Gaussian-pulse sweep (seed section 4.1, figure 4), through the Python API.
 
 6 schemes x 2 kernels x h/dx in {1, 1.25, 1.5} x {regular, jittered} x dx in
-{1, 0.5, 0.25}, RK4, chi = 0.25. Writes
+{1, 0.5, 0.25}, RK4, chi = 0.25 (lowered to the stability limit of the operator where
+it needs it: ``auto_chi``; the chi used is in the CSV). Writes
 
 - ``docs/results/gaussian_pulse.csv``: every point (errors, steps, fallbacks, times);
 - ``docs/figures/gaussian_pulse_<arrangement>.png``: L2 error against dx, log-log, one
@@ -31,7 +32,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 H_OVER_DX = (1.0, 1.25, 1.5)
 ARRANGEMENTS = ("regular", "jittered")
 DXS = (1.0, 0.5, 0.25)
-FIELDS = ["scheme", "kernel", "h_over_dx", "arrangement", "dx", "particles", "steps", "L2",
+FIELDS = ["scheme", "kernel", "h_over_dx", "arrangement", "dx", "particles", "chi", "steps", "L2",
           "Linf", "fallback", "nnz", "ranks", "time_neighbors", "time_weights", "time_setup",
           "time_loop"]
 
@@ -46,7 +47,9 @@ def sweep(comm, schemes, progress):
                 for arrangement in ARRANGEMENTS:
                     for dx in DXS:
                         r = run(GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h,
-                                              arrangement=arrangement, dx=dx), comm)
+                                              arrangement=arrangement, dx=dx, auto_chi=True),
+                                comm)
+                        r["chi"] = r["stability"]["chi"]
                         rows.append({k: r[k] for k in FIELDS})
                         if progress and comm.is_root:
                             n = len(rows)
@@ -122,6 +125,11 @@ def markdown(rows, ranks, command):
         "",
         f"Machine: {os.cpu_count()} cores, {ranks} MPI rank(s), one Numba thread per rank. RK4, "
         "chi = 0.25, t0 = 0.1 to tf = 0.3 on [-5, 5]^3, outer layer held at the exact value.",
+        "chi is lowered to the operator's stability limit where it is below 0.25 "
+        f"({sum(1 for r in rows if r['chi'] < 0.25)} of {len(rows)} points; the chi used is "
+        "in the CSV). The case's treatments are on (`psph/cases/gaussian_pulse.py`): PSE on "
+        "the one-sided rows of RKPM, CSPM and ICSPM, and the FMFS blend on jittered clouds "
+        "(`docs/numerics.md`, growing modes).",
         "L2 is the RMS error over the updated (non-face) particles at tf; Linf the maximum.",
         "Every point is in `docs/results/gaussian_pulse.csv`; plots:",
         "`docs/figures/gaussian_pulse_regular.png`, `docs/figures/gaussian_pulse_jittered.png`.",
@@ -148,8 +156,9 @@ def markdown(rows, ranks, command):
         "",
         "## Wall time at dx = 0.25 (68,921 particles)",
         "",
-        "Setup is the lattice, halo, neighbour lists and weight assembly; the loop is the",
-        "time stepping (13 RK4 steps, 52 operator applications). Seconds, slowest rank.",
+        "Setup is the lattice, halo, neighbour lists, weight assembly and the stable step",
+        "(60 products of the power method); the loop is the time stepping (13 RK4 steps, 52",
+        "operator applications, at chi = 0.25). Seconds, slowest rank.",
         "",
         "| scheme | kernel | h/dx | arrangement | neighbours | weights | setup | loop | fallback |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -1,15 +1,20 @@
-"""Rightmost eigenvalues of the assembled operators on the hard clouds, and where their
-modes live.
+"""Rightmost eigenvalues of the assembled operators on the hard clouds, with and
+without psph's treatments, and where the growing modes live.
 
-    .venv/bin/python run/hard_spectra.py [--half-width 1.5] [--jitter 0.25]
+    .venv/bin/python run/hard_spectra.py [--half-width 1.5] [--jitter-seed 12345]
 
-The Gaussian-pulse cloud (dx = 0.25 on [-a, a]^3, the outer layer held fixed, so the
-rows next to it have one-sided supports), jittered by +-0.25 dx, for every scheme,
-kernel and h/dx in {1, 1.25, 1.5}. For each operator (restricted to the updated rows:
-the fixed layer is a Dirichlet boundary) it prints the spectral radius (ARPACK, "LM"),
-the largest real part of any eigenvalue relative to it ("LR"; a positive value is a
-mode that grows whatever the time step), and for a growing mode where its largest
-components sit: the median distance of its 10 largest entries from the box face, in dx.
+The Gaussian-pulse cloud (dx = 0.25 on [-a, a]^3, jittered by +-0.25 dx, the outer layer
+held fixed, so the rows next to it have one-sided supports), for every scheme, kernel
+and h/dx in {1, 1.25, 1.5}, assembled as the case assembles it
+(:func:`psph.cases.gaussian_pulse.setup`) twice: *raw* (``boundary_rows = "scheme"``,
+``stabilise = false``) and *shipped* (the defaults: PSE on the one-sided rows of RKPM,
+CSPM and ICSPM; the FMFS blend on jittered clouds). For each operator, restricted to
+the updated rows (the fixed layer is a Dirichlet boundary), it prints the spectral
+radius (ARPACK, "LM"), the largest real part of any eigenvalue relative to it ("LR"; a
+positive value is a mode that grows whatever the time step), and for a raw growing
+mode where its largest components sit: the median distance of its 10 largest entries
+from the box face, in dx. ``--half-width 5`` is the benchmark's own cloud (68,921
+particles, about 3 s an operator).
 """
 
 from __future__ import annotations
@@ -19,23 +24,21 @@ import argparse
 import numpy as np
 from scipy.sparse.linalg import ArpackNoConvergence, eigs
 
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
-from psph.operator import assemble_operator
+from psph.cases import gaussian_pulse
+from psph.cases.gaussian_pulse import GaussianPulse
+from psph.parallel import world
 from psph.schemes import SCHEMES
 
-DX = 0.25
+SELF = world().split(world().rank)
 
 
-def analyse(scheme, kernel, h_over_dx, half_width, jitter):
-    lattice = Lattice((-half_width,) * 3, (half_width,) * 3, DX, jitter=jitter, seed=12345)
-    pos, gid, face = lattice.generate()
-    h = h_over_dx * DX
-    nl = build_neighbor_list(pos, len(pos), 2 * h, gid)
-    op = assemble_operator(pos, np.full(len(pos), DX**3), nl, scheme, kernel, h, DX,
-                           active_rows=~face)
-    keep = np.flatnonzero(~face)
-    a = op.matrix()[keep][:, keep]  # the fixed layer is a Dirichlet boundary
+def analyse(scheme, kernel, h_over_dx, half_width, seed, treated):
+    cfg = GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
+                        half_width=half_width, seed=seed,
+                        boundary_rows="PSE" if treated else "scheme", stabilise=treated)
+    particles, _, op, _ = gaussian_pulse.setup(cfg, SELF)
+    keep = np.flatnonzero(~particles.on_face)
+    a = op.matrix()[keep][:, keep]
     rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
     try:
         values, vectors = eigs(a, k=3, which="LR", tol=1e-8, maxiter=50000)
@@ -46,29 +49,36 @@ def analyse(scheme, kernel, h_over_dx, half_width, jitter):
     if values.real[top] > 1e-8 * rho:
         mode = np.abs(vectors[:, top])
         biggest = keep[np.argsort(mode)[-10:]]
-        depth = (half_width - np.abs(pos[biggest]).max(axis=1)) / DX
+        depth = (half_width - np.abs(particles.positions[biggest]).max(axis=1)) / cfg.dx
         where = float(np.median(depth))
-    return rho, float(values.real[top]) / rho, where, int(op.fallback.sum())
+    return rho, float(values.real[top]) / rho, where, op
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--half-width", type=float, default=1.5)
-    p.add_argument("--jitter", type=float, default=0.25)
+    p.add_argument("--jitter-seed", type=int, default=12345)
     args = p.parse_args()
-    print(f"cloud [-{args.half_width}, {args.half_width}]^3, dx = {DX}, jitter "
-          f"+-{args.jitter} dx, outer layer fixed")
-    print("| kernel | h/dx | scheme | spectral radius | max Re(lambda) / radius | "
-          "growing mode: depth of its 10 largest entries (dx) | fallback rows |")
+    print(f"cloud [-{args.half_width}, {args.half_width}]^3, dx = 0.25, jitter +-0.25 dx "
+          f"(seed {args.jitter_seed}), outer layer fixed")
+    print("| kernel | h/dx | scheme | raw: max Re(lambda) / radius | raw: depth of the mode (dx) "
+          "| shipped: max Re(lambda) / radius | shipped treatment |")
     print("|---|---|---|---|---|---|---|")
     for kernel in ("cubic_spline", "wendland_quintic"):
         for h_over_dx in (1.0, 1.25, 1.5):
             for scheme in SCHEMES:
-                rho, right, where, fallback = analyse(scheme, kernel, h_over_dx,
-                                                      args.half_width, args.jitter)
+                _, raw, where, _ = analyse(scheme, kernel, h_over_dx, args.half_width,
+                                           args.jitter_seed, treated=False)
+                _, fixed, _, op = analyse(scheme, kernel, h_over_dx, args.half_width,
+                                          args.jitter_seed, treated=True)
+                what = []
+                if op.surface.any():
+                    what.append(f"PSE on {int(op.surface.sum())} one-sided rows")
+                if op.blend:
+                    what.append(f"{op.blend:g} {op.blend_scheme}")
                 depth = "-" if where is None else f"{where:.2f}"
-                print(f"| {kernel} | {h_over_dx} | {scheme} | {rho:.4g} | {right:+.2e} | "
-                      f"{depth} | {fallback} |", flush=True)
+                print(f"| {kernel} | {h_over_dx} | {scheme} | {raw:+.2e} | {depth} | "
+                      f"{fixed:+.2e} | {', '.join(what) or 'none'} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -90,3 +90,43 @@ def test_the_result_reports_the_conditioning_of_the_correction_matrices(comm):
     assert fmfs["over_limit"] == 0 and fmfs["fallback"] == 0
     bsh = run(GaussianPulse(scheme="BSH", dx=1.0), comm)["conditioning"]
     assert bsh["min"] == bsh["max"] == 1.0 and bsh["fallback"] == 0
+
+
+def test_a_step_above_the_operators_limit_is_refused_and_auto_chi_lowers_it(comm):
+    from psph.cases.gaussian_pulse import UnstableStep
+
+    with pytest.raises(UnstableStep, match=r"chi = 5\.0 is above the stability limit"):
+        run(GaussianPulse(dx=1.0, chi=5.0), comm)
+    r = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm)
+    st = r["stability"]
+    assert st["chi"] <= st["chi_stable"] < 5.0 and st["chi_requested"] == 5.0
+    assert st["power_estimate"] <= st["spectral_bound"] <= st["gershgorin_bound"]
+    assert math.isfinite(r["L2"]) and r["L2"] < 0.05
+
+
+def test_rkc_takes_the_stages_a_large_step_needs(comm):
+    """Stable, not accurate: 4x Euler's step in 3 or more stages; the error grows with the
+    step (3.4e-3 against Euler's 5.8e-4 at chi = 0.25), but stays bounded."""
+    euler = run(GaussianPulse(dx=0.5, integrator="euler"), comm)
+    chi = 4.0 * euler["stability"]["chi_stable"]
+    r = run(GaussianPulse(dx=0.5, integrator="rkc", chi=chi), comm)
+    assert r["stability"]["stages"] >= 3 and r["stability"]["chi"] == chi
+    assert r["L2"] < 10.0 * euler["L2"]
+
+
+@pytest.mark.parametrize("key, value", [("boundary_rows", "mirror"), ("integrator", "rk2"),
+                                        ("stability_estimate", "lanczos"),
+                                        ("rkc_stages", 1)])
+def test_bad_numerics_are_refused_with_the_choices(key, value):
+    with pytest.raises(ValueError, match=repr(value)):
+        GaussianPulse(**{key: value})
+
+
+def test_the_treatments_are_reported_and_switch_off(comm):
+    on = run(GaussianPulse(scheme="CSPM", dx=0.5), comm)
+    off = run(GaussianPulse(scheme="CSPM", dx=0.5, boundary_rows="scheme", stabilise=False),
+              comm)
+    assert on["blend"] == 0.3 and on["blend_scheme"] == "FMFS" and on["boundary_rows_pse"] > 0
+    assert off["blend"] == 0.0 and off["boundary_rows_pse"] == 0
+    fmfs = run(GaussianPulse(scheme="FMFS", dx=0.5), comm)  # no growing modes: untouched
+    assert fmfs["blend"] == 0.0 and fmfs["boundary_rows_pse"] == 0

@@ -101,3 +101,18 @@ def test_the_stable_step_does_not_depend_on_the_rank_count(comm):
     solo = sheet.Simulation(config, comm.split(comm.rank)).stability
     assert abs(many["power_estimate"] - solo["power_estimate"]) <= 1e-10 * solo["power_estimate"]
     assert many["gershgorin_bound"] == solo["gershgorin_bound"]
+
+
+def test_a_pulse_step_above_the_limit_is_refused_on_every_rank(comm):
+    """The limit is a collective figure: every rank raises the same message, none hangs;
+    and with auto_chi every rank runs at the same lowered chi as one rank does."""
+    from psph.cases.gaussian_pulse import GaussianPulse, UnstableStep, run
+
+    with pytest.raises(UnstableStep) as refused:
+        run(GaussianPulse(dx=1.0, chi=5.0), comm)
+    messages = comm.allgather(str(refused.value))
+    assert len(set(messages)) == 1
+    many = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm)
+    solo = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm.split(comm.rank))
+    assert many["stability"]["chi"] == solo["stability"]["chi"]
+    assert abs(many["L2"] - solo["L2"]) <= 1e-12 * solo["L2"]

@@ -33,7 +33,7 @@ from psph.diagnostics import EnergyLedger, TimeSeries
 from psph.effects.laser import LaserParams
 from psph.effects.losses import ConvectionParams, RadiationParams
 from psph.effects.removal import RemovalParams
-from psph.integrate import INTEGRATORS, RKC, diffusion_time_step, make_integrator, plan_steps
+from psph.integrate import INTEGRATORS, diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import KERNELS, SUPPORT_FACTOR
 from psph.lattice import Lattice
 from psph.log import logger
@@ -42,6 +42,7 @@ from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning, s
 from psph.parallel import distribute_lattice
 from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
+from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces
 
 WALLS = ("mirror", "one_sided")
 MAX_STEPS = 10_000_000
@@ -290,11 +291,16 @@ class Simulation:
         self.ijk = np.ascontiguousarray(lattice.indices(p.gid).astype(np.int32))
         self.label = labels.initial_labels(self.ijk, lattice.counts)
         t_lattice = _time.perf_counter()
+        # one-sided walls: the rows of a scheme that grows there get the surface scheme
+        self.one_sided_rows = np.zeros(n, dtype=np.bool_)
+        if num.walls == "one_sided" and num.scheme in ONE_SIDED_SCHEMES:
+            self.one_sided_rows = near_faces(p.positions[:n], lattice.lo, lattice.hi, radius)
         neighbors = build_neighbor_list(p.positions, n, radius, p.gid)
         t_neighbors = _time.perf_counter()
         self.operator = assemble_operator(
             p.positions, p.volume, neighbors, num.scheme, num.kernel, h, dx,
-            cond_limit=num.cond_limit, surface_rows=labels.is_surface(self.label[:n]),
+            cond_limit=num.cond_limit,
+            surface_rows=labels.is_surface(self.label[:n]) | self.one_sided_rows,
             surface_scheme=num.surface_scheme,
             mirror=(lattice.lo, lattice.hi) if num.walls == "mirror" else None,
             stabilise=num.stabilise,
@@ -357,26 +363,18 @@ class Simulation:
         (:func:`psph.spectrum.spectral_bounds`: the power method, capped by the Gershgorin
         bound; ``numerics.stability_estimate = "gershgorin"`` uses the bound alone)."""
         num = self.config.numerics
-        st = spectrum.spectral_bounds(self.operator, self.halo, self.comm, self.particles.gid,
-                                      power=num.stability_estimate == "power")
-        stages = None
-        if num.integrator == "rkc":  # as many stages as the scene's chi needs, or its own
-            need = num.chi * st["spectral_bound"] * self.dx**2  # dt alpha |lambda|_max
-            stages = num.rkc_stages or RKC.stages_for(need)
-            interval = RKC.interval(stages)
-        else:
-            interval = INTEGRATORS[num.integrator].real_stability_limit
-        st = spectrum.chi_limits(st, interval, self.dx)
-        st["stages"] = stages
-        chi, problem = spectrum.choose_chi(
-            num.chi, st, num.accept_unstable, num.auto_chi,
-            f"the {num.integrator} integrator for this operator ({num.scheme}/"
-            f"{num.surface_scheme}, {num.kernel}, h = {num.h_over_dx} dx)")
+        st, problem = spectrum.stable_chi(
+            self.operator, self.halo, self.comm, self.particles.gid, integrator=num.integrator,
+            chi=num.chi, dx=self.dx, rkc_stages=num.rkc_stages,
+            power=num.stability_estimate == "power", accept_unstable=num.accept_unstable,
+            auto_chi=num.auto_chi,
+            what=f"this operator ({num.scheme}/{num.surface_scheme}, {num.kernel}, "
+                 f"h = {num.h_over_dx} dx)")
         if problem:
             raise SetupError(f"numerics.{problem}; lower numerics.chi, or set "
                              f"numerics.auto_chi = true to lower it to the limit, or "
                              f"numerics.accept_unstable = true to run anyway")
-        return {**st, "chi": chi, "chi_requested": num.chi}
+        return st
 
     def rebuilt_rows_bound(self, local_bound):
         """Record the Gershgorin bound of rows just rebuilt on this rank (local).
@@ -745,7 +743,7 @@ def summarise(sim, series, loop_time) -> dict:
         "conditioning": cond_stats,
         "fallback_rows": comm.sum(op["fallback"]),
         "template_rows": comm.sum(op["template_rows"]),
-        "pse_blend": sim.operator.pse_blend,
+        "pse_blend": sim.operator.blend,
         "surface_rows": comm.sum(op["surface_rows"]),
         "nnz": comm.sum(op["nnz"]),
         "time": {**sim.setup_times, "loop": loop_time, "per_effect": timers},

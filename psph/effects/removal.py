@@ -121,7 +121,8 @@ class Removal:
         if self.truncate_to_surface:
             self.truncated[hit] = True
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, self.alive,
-                        labels.is_surface(label[rows]) | self.truncated[rows])
+                        labels.is_surface(label[rows]) | self.truncated[rows]
+                        | sim.one_sided_rows[rows])
         sim.rebuilt_rows_bound(op.stability_bound(rows))
         return int(count)
 

@@ -23,6 +23,24 @@ weights that makes the symbol non-positive at every ``k``, ``w = (1 - theta) w_s
 theta w_PSE``, plus a 10% margin. On the lattice both are exact for quadratic fields, so
 the blend keeps the scheme's consistency there; the weights keep their sparsity, so it
 costs nothing per step. ``theta = 0`` for every scheme without growing modes.
+
+**Jittered clouds** (:func:`jittered_blend`). On a cloud jittered by +-0.25 dx, CSPM and
+ICSPM grow for *every* kernel and h (``run/hard_spectra.py``; ``docs/numerics.md``):
+with the rows next to a fixed boundary given PSE, the rightmost eigenvalue is still
++0.03 to +0.16 of the spectral radius, a real mode of the bulk. It lives on clusters
+of rows whose weight sum ``sum_j w_ij`` is small or negative, i.e. whose diagonal
+``-sum_j w_ij`` is close to zero or positive: a particle that heats itself. No local
+row criterion isolates them (the weight sums spread smoothly from negative to twice
+PSE's), so the fix is a blend with FMFS, the corrected scheme without growing modes on
+these clouds: ``w = (1 - theta) w_scheme + theta w_FMFS``. Both are exact for linear
+fields on any cloud, so the blend keeps CSPM's consistency (PSE would lose it). The
+smallest ``theta`` that removes the growth, by bisection on ARPACK's rightmost
+eigenvalue on two 15^3 clouds, is 0.08 to 0.19 over both kernels and h/dx in {1,
+1.25, 1.5}; :data:`JITTER_BLEND` takes 0.3, a margin of 1.6. RKPM with the cubic spline
+at h = 1.5 dx grows too, slowly (+3.4e-3 of the radius on a 17^3 cloud) and needs
+theta = 0.008 on three 17^3 clouds; it takes 0.05 at every kernel and h (a blend of
+two linearly exact schemes costs RKPM no consistency). The tests check these on
+other clouds than the ones that sized them (``tests/test_hard_spectra.py``).
 """
 
 from __future__ import annotations
@@ -33,6 +51,15 @@ import math
 import numpy as np
 
 MARGIN = 1.1
+
+ONE_SIDED_SCHEMES = ("RKPM", "CSPM", "ICSPM")
+"""Schemes whose rows on one-sided supports (within 2h of a box face that is not
+mirrored, or of a fixed layer) grow, and are therefore given the surface scheme (PSE)
+there: CSPM and ICSPM at up to the spectral radius, RKPM with the cubic spline at
+1.5 dx slowly. BSH, PSE and FMFS rows have no growing mode there."""
+
+JITTER_BLEND = {"CSPM": 0.3, "ICSPM": 0.3, "RKPM": 0.05}
+"""The FMFS fraction blended into each scheme on jittered clouds (others: none)."""
 
 
 def _symbol_grid(points=25):
@@ -73,3 +100,22 @@ def pse_blend(scheme: str, kernel: str, h_over_dx: float) -> float:
     grow = s > 0.0
     theta = np.max(s[grow] / (s[grow] - p[grow]))
     return float(min(1.0, MARGIN * theta))
+
+
+def blend_for(scheme: str, kernel: str, h_over_dx: float, cloud: str) -> tuple[str, float]:
+    """``(partner scheme, theta)`` of the stabilising blend of ``scheme`` on a ``cloud``
+    that is ``"lattice"`` (:func:`pse_blend`) or ``"jittered"`` (:data:`JITTER_BLEND` of
+    FMFS for RKPM, CSPM and ICSPM, nothing for the others)."""
+    if cloud == "lattice":
+        return "PSE", pse_blend(scheme, kernel, h_over_dx)
+    if cloud == "jittered":
+        return "FMFS", JITTER_BLEND.get(scheme, 0.0)
+    raise ValueError(f"unknown cloud {cloud!r}; choose one of lattice, jittered")
+
+
+def near_faces(positions, lo, hi, radius) -> np.ndarray:
+    """Particles closer than ``radius`` to a face of the box ``[lo, hi]``: their
+    supports are one-sided unless the face is mirrored."""
+    positions = np.asarray(positions)
+    gap = np.minimum(positions - np.asarray(lo), np.asarray(hi) - positions).min(axis=1)
+    return gap < radius * (1.0 - 1e-9)

@@ -1,0 +1,103 @@
+"""No growing modes on the hard clouds (issue 5, item 3).
+
+Given the hard clouds of the issue, when every shipped scheme is assembled with its
+shipped treatment, then no eigenvalue of the operator (ARPACK, rightmost) has a real
+part above 1e-8 of its spectral radius. The clouds:
+
+- the Gaussian-pulse cloud jittered by +-0.25 dx, outer layer fixed (so one-sided
+  supports next to it), for every scheme, both kernels and h/dx in {1, 1.25, 1.5}
+  (a cloud and seed that were not used to size the FMFS blend);
+- the laser sheet with the cubic spline at h = 1.5 dx after material has been removed
+  (rows cut by the hole), with mirror and with one-sided walls;
+- a regular lattice with h = 1.5 dx and the cubic spline (the lattice PSE blend).
+
+And, so that the clouds are shown to be hard: without the treatments, CSPM and ICSPM
+grow on the jittered cloud at a sizeable fraction of the radius.
+"""
+
+import numpy as np
+import pytest
+from scipy.sparse.linalg import ArpackNoConvergence, eigs
+
+from psph.cases import gaussian_pulse, sheet
+from psph.cases.gaussian_pulse import GaussianPulse
+from psph.cases.verification import config, only
+from psph.parallel import world
+from psph.schemes import SCHEMES
+
+SELF = world().split(world().rank)
+ROUND_OFF = 1e-8
+KERNELS = ("cubic_spline", "wendland_quintic")
+
+
+def rightmost(a) -> float:
+    """The largest real part of an eigenvalue of ``a`` over its spectral radius."""
+    rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
+    try:
+        values = eigs(a, k=3, which="LR", tol=1e-9, maxiter=50000, return_eigenvectors=False)
+    except ArpackNoConvergence as exc:  # pragma: no cover - report what converged
+        values = exc.eigenvalues
+    return float(values.real.max()) / rho
+
+
+def pulse_operator(scheme, kernel, h_over_dx, treated=True, half_width=2.0, seed=777,
+                   arrangement="jittered"):
+    """The Gaussian-pulse operator, as its case assembles it, on its cloud (jittered by
+    default), restricted to the updated rows (the fixed layer is a Dirichlet boundary)."""
+    cfg = GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
+                        half_width=half_width, seed=seed, arrangement=arrangement,
+                        boundary_rows="PSE" if treated else "scheme", stabilise=treated)
+    particles, _, op, _ = gaussian_pulse.setup(cfg, SELF)
+    keep = np.flatnonzero(~particles.on_face)
+    return op.matrix()[keep][:, keep]
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+@pytest.mark.parametrize("h_over_dx", (1.0, 1.25, 1.5))
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_no_growing_mode_on_the_jittered_pulse_cloud(scheme, kernel, h_over_dx):
+    assert rightmost(pulse_operator(scheme, kernel, h_over_dx)) <= ROUND_OFF
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+@pytest.mark.parametrize("scheme", ("CSPM", "ICSPM"))
+def test_the_jittered_cloud_is_hard_without_the_treatments(scheme, kernel):
+    assert rightmost(pulse_operator(scheme, kernel, 1.5, treated=False)) > 1e-2
+
+
+def sheet_after_removal(*overrides):
+    """A small laser sheet stepped until material has been removed; its operator over
+    the live rows."""
+    cfg = config("laser_27k", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=40e-6",
+                 "time.end=40e-6", *overrides)
+    sim = sheet.Simulation(only(cfg, laser=True, removal=True), SELF)
+    n = sim.particles.n_owned
+    for _ in range(sim.steps):
+        sim.step()
+    live = np.flatnonzero(sim.operator.end > sim.operator.ptr[:-1])
+    assert live.size < n  # material was removed, rows were cut
+    return sim.operator.matrix()[live][:, live]
+
+
+@pytest.mark.parametrize("walls", ("mirror", "one_sided"))
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_no_growing_mode_next_to_removed_material(scheme, walls):
+    volumes = "cell" if walls == "mirror" else "full"
+    a = sheet_after_removal(f"numerics.scheme={scheme}", "numerics.kernel=cubic_spline",
+                            "numerics.h_over_dx=1.5", f"numerics.walls={walls}",
+                            f"numerics.volumes={volumes}")
+    assert rightmost(a) <= ROUND_OFF
+
+
+@pytest.mark.parametrize("scheme", ("BSH", "PSE"))
+def test_bsh_and_pse_rows_cut_by_the_hole_need_no_treatment(scheme):
+    a = sheet_after_removal(f"numerics.scheme={scheme}", f"numerics.surface_scheme={scheme}",
+                            "numerics.truncated_rows=scheme", "numerics.kernel=cubic_spline",
+                            "numerics.h_over_dx=1.5")
+    assert rightmost(a) <= ROUND_OFF
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_no_growing_mode_on_the_lattice_with_the_wide_cubic_spline(scheme):
+    a = pulse_operator(scheme, "cubic_spline", 1.5, arrangement="regular")
+    assert rightmost(a) <= ROUND_OFF
