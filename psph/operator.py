@@ -65,12 +65,15 @@ class LaplacianOperator:
     blend_scheme: str = FALLBACK_SCHEME
     template: np.ndarray | None = None  # weights shared by the regular rows (none: empty)
     regular: np.ndarray | None = None  # bool per owned row: its weights are the template's
+    blend_fallback: np.ndarray | None = None  # bool per owned row: the blend's partner fell back
 
     def __post_init__(self):
         if self.template is None:
             self.template = np.zeros(0)
         if self.regular is None:
             self.regular = np.zeros(self.n_rows, dtype=np.bool_)
+        if self.blend_fallback is None:
+            self.blend_fallback = np.zeros(self.n_rows, dtype=np.bool_)
 
     @property
     def n_rows(self) -> int:
@@ -162,6 +165,7 @@ class LaplacianOperator:
         self.end[rows[~alive[rows]]] = self.ptr[rows[~alive[rows]]]
         self.cond[rows[~alive[rows]]] = np.nan
         self.fallback[rows] = False
+        self.blend_fallback[rows] = False
         _compact_rows(self.ptr, self.end, self.col, live_rows, alive)
         sub_ptr, sub_col = _gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
         w = np.zeros(sub_col.shape[0])
@@ -173,13 +177,13 @@ class LaplacianOperator:
         kid = kernel_id(self.kernel)
         radius = SUPPORT_FACTOR * self.h
         pse_scale = pse.lattice_normalisation(self.h, self.dx, radius)
-        for scheme, chosen in ((self.scheme, rows[~self.surface[rows]]),
-                               (self.surface_scheme, rows[self.surface[rows]])):
+        for interior, scheme, chosen in ((True, self.scheme, rows[~self.surface[rows]]),
+                                         (False, self.surface_scheme, rows[self.surface[rows]])):
             if chosen.size == 0:
                 continue
             assemble_weights(scheme, positions, volume, ptr, col, chosen, self.h, kid,
                              pse_scale, w, self.cond, self.mirror)
-            if scheme == self.scheme and self.blend > 0.0:
+            if interior and self.blend > 0.0:  # the blend is for interior rows only
                 _blend(self, positions, volume, ptr, col, chosen, w, kid, pse_scale)
             if scheme in CORRECTED:
                 bad = chosen[~(self.cond[chosen] <= self.cond_limit)]
@@ -200,6 +204,7 @@ class LaplacianOperator:
             "surface_rows": int(np.count_nonzero(self.surface & (self.end > self.ptr[:-1]))),
             "nnz": self.nnz,
             "fallback": int(np.count_nonzero(self.fallback)),
+            "blend_fallback": int(np.count_nonzero(self.blend_fallback)),
             "template_rows": int(np.count_nonzero(self.regular)),
             "cond_min": float(c.min()) if c.size else float("nan"),
             "cond_median": float(np.median(c)) if c.size else float("nan"),
@@ -220,8 +225,8 @@ def share_template(op, row, comm) -> int:
 def conditioning(op, comm) -> dict:
     """The distribution over all ranks of the correction matrices' 1-norm condition
     numbers: ``min``, ``median``, ``max``, ``over_limit`` (above ``op.cond_limit``) and
-    ``fallback`` (rows that fell back to PSE); BSH and PSE rows count 1 (nothing to
-    invert). Collective."""
+    ``fallback`` (rows that fell back to PSE), ``blend_fallback`` (rows whose blend
+    partner did); BSH and PSE rows count 1 (nothing to invert). Collective."""
     parts = comm.gather(op.cond[~np.isnan(op.cond)])
     stats = None
     if comm.is_root:
@@ -230,6 +235,7 @@ def conditioning(op, comm) -> dict:
                   "over_limit": int(np.count_nonzero(c > op.cond_limit))} if c.size else {})
     stats = comm.bcast(stats)
     stats["fallback"] = comm.sum(int(np.count_nonzero(op.fallback)))
+    stats["blend_fallback"] = comm.sum(int(np.count_nonzero(op.blend_fallback)))
     return stats
 
 
@@ -304,7 +310,9 @@ def assemble_operator(
 
 def _blend(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
     """``w = (1 - theta) w + theta w_partner`` on ``rows`` (see
-    :mod:`psph.schemes.stability`). A partner row that falls back keeps PSE's weights."""
+    :mod:`psph.schemes.stability`). Where the partner's correction matrices are too
+    ill-conditioned it falls back to PSE's weights, and the row is counted in
+    ``op.blend_fallback`` (it is then linearly exact only to ``1 - theta``)."""
     theta = op.blend
     w_partner = np.zeros_like(w)
     cond = np.full(op.n_rows, np.nan)
@@ -315,6 +323,7 @@ def _blend(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
         if bad.size:
             assemble_weights(FALLBACK_SCHEME, positions, volume, ptr, col, bad, op.h, kid,
                              pse_scale, w_partner, cond, op.mirror)
+            op.blend_fallback[bad] = True
     used = np.zeros(w.shape[0], dtype=np.bool_)
     used[_slots(ptr, rows)] = True
     w[used] = (1.0 - theta) * w[used] + theta * w_partner[used]

@@ -95,7 +95,7 @@ def choose_chi(chi: float, st: dict, accept_unstable: bool, auto_chi: bool, what
         return chi, None
     how = ("power method" if st["power_estimate"] is not None else "Gershgorin bound")
     return chi, (f"chi = {chi!r} is above the stability limit chi <= {limit:.4g} of {what} "
-                 f"(spectral bound {st['spectral_bound']:.4g} /m^2 from the {how}; "
+                 f"(spectral bound {st['spectral_bound']:.4g} from the {how}; "
                  f"Gershgorin {st['gershgorin_bound']:.4g})")
 
 

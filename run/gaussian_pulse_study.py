@@ -128,7 +128,7 @@ def markdown(rows, ranks, command):
         "chi is lowered to the operator's stability limit where it is below 0.25 "
         f"({sum(1 for r in rows if r['chi'] < 0.25)} of {len(rows)} points; the chi used is "
         "in the CSV). The case's treatments are on (`psph/cases/gaussian_pulse.py`): PSE on "
-        "the one-sided rows of RKPM, CSPM and ICSPM, and the FMFS blend on jittered clouds "
+        "the one-sided rows of CSPM and ICSPM, and the FMFS blend on jittered clouds "
         "(`docs/numerics.md`, growing modes).",
         "L2 is the RMS error over the updated (non-face) particles at tf; Linf the maximum.",
         "Every point is in `docs/results/gaussian_pulse.csv`; plots:",

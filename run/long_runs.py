@@ -1,7 +1,7 @@
 """Long runs of the hard cases stay bounded (issue 5, item 4).
 
     source run/env.sh
-    mpirun -n 2 .venv/bin/python run/long_runs.py            # about 6 minutes
+    mpirun -n 2 .venv/bin/python run/long_runs.py            # about 4 minutes
     mpirun -n 2 .venv/bin/python run/long_runs.py --quick    # dx = 0.5, no 203k; out/
     mpirun -n 2 .venv/bin/python run/long_runs.py --parts laser  # one part; the page
                                                                  # takes the other's CSV

@@ -11,13 +11,15 @@ part above 1e-8 of its spectral radius. The clouds:
   (rows cut by the hole), with mirror and with one-sided walls;
 - a regular lattice with h = 1.5 dx and the cubic spline (the lattice PSE blend).
 
-And, so that the clouds are shown to be hard: without the treatments, CSPM and ICSPM
-grow on the jittered cloud at a sizeable fraction of the radius.
+And, so that the clouds are shown to be hard and each fix to be needed: without any
+treatment CSPM and ICSPM grow on the jittered cloud; without the FMFS blend CSPM, ICSPM
+and RKPM grow in the bulk; without PSE on the one-sided rows CSPM and ICSPM with
+h = 1.5 dx grow.
 """
 
 import numpy as np
 import pytest
-from scipy.sparse.linalg import ArpackNoConvergence, eigs
+from scipy.sparse.linalg import eigs
 
 from psph.cases import gaussian_pulse, sheet
 from psph.cases.gaussian_pulse import GaussianPulse
@@ -33,20 +35,18 @@ KERNELS = ("cubic_spline", "wendland_quintic")
 def rightmost(a) -> float:
     """The largest real part of an eigenvalue of ``a`` over its spectral radius."""
     rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
-    try:
-        values = eigs(a, k=3, which="LR", tol=1e-9, maxiter=50000, return_eigenvectors=False)
-    except ArpackNoConvergence as exc:  # pragma: no cover - report what converged
-        values = exc.eigenvalues
+    # no convergence raises ArpackNoConvergence: a test must not pass on a partial answer
+    values = eigs(a, k=3, which="LR", tol=1e-9, maxiter=50000, return_eigenvectors=False)
     return float(values.real.max()) / rho
 
 
-def pulse_operator(scheme, kernel, h_over_dx, treated=True, half_width=2.0, seed=777,
-                   arrangement="jittered"):
+def pulse_operator(scheme, kernel, h_over_dx, boundary_rows="PSE", stabilise=True,
+                   half_width=2.0, seed=777, arrangement="jittered"):
     """The Gaussian-pulse operator, as its case assembles it, on its cloud (jittered by
     default), restricted to the updated rows (the fixed layer is a Dirichlet boundary)."""
     cfg = GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
                         half_width=half_width, seed=seed, arrangement=arrangement,
-                        boundary_rows="PSE" if treated else "scheme", stabilise=treated)
+                        boundary_rows=boundary_rows, stabilise=stabilise)
     particles, _, op, _ = gaussian_pulse.setup(cfg, SELF)
     keep = np.flatnonzero(~particles.on_face)
     return op.matrix()[keep][:, keep]
@@ -62,7 +62,25 @@ def test_no_growing_mode_on_the_jittered_pulse_cloud(scheme, kernel, h_over_dx):
 @pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("scheme", ("CSPM", "ICSPM"))
 def test_the_jittered_cloud_is_hard_without_the_treatments(scheme, kernel):
-    assert rightmost(pulse_operator(scheme, kernel, 1.5, treated=False)) > 1e-2
+    raw = pulse_operator(scheme, kernel, 1.5, boundary_rows="scheme", stabilise=False)
+    assert rightmost(raw) > 1e-2
+
+
+@pytest.mark.parametrize("scheme, kernel, h_over_dx, threshold", [
+    ("CSPM", "cubic_spline", 1.0, 1e-2), ("ICSPM", "wendland_quintic", 1.25, 1e-2),
+    ("RKPM", "cubic_spline", 1.5, 1e-4)])
+def test_without_the_blend_the_bulk_grows(scheme, kernel, h_over_dx, threshold):
+    assert rightmost(pulse_operator(scheme, kernel, h_over_dx, stabilise=False)) > threshold
+
+
+@pytest.mark.parametrize("arrangement", ("jittered", "regular"))
+@pytest.mark.parametrize("kernel", KERNELS)
+@pytest.mark.parametrize("scheme", ("CSPM", "ICSPM"))
+def test_without_pse_on_the_one_sided_rows_the_wide_support_grows(scheme, kernel, arrangement):
+    """On the lattice too: the rows that a face cuts are what the sheet's one-sided walls
+    give PSE."""
+    a = pulse_operator(scheme, kernel, 1.5, boundary_rows="scheme", arrangement=arrangement)
+    assert rightmost(a) > 1e-4
 
 
 def sheet_after_removal(*overrides):
@@ -99,5 +117,5 @@ def test_bsh_and_pse_rows_cut_by_the_hole_need_no_treatment(scheme):
 
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_no_growing_mode_on_the_lattice_with_the_wide_cubic_spline(scheme):
-    a = pulse_operator(scheme, "cubic_spline", 1.5, arrangement="regular")
+    a = pulse_operator(scheme, "cubic_spline", 1.5, arrangement="regular")  # the PSE blend
     assert rightmost(a) <= ROUND_OFF

@@ -4,7 +4,8 @@
 Given the jittered Gaussian-pulse cloud (dx = 0.5, the outer layer fixed and cold),
 when a pulse runs without sources to t = 3.0, ten times the benchmark's end time, then
 nothing goes non-finite, the temperature stays inside its initial range (below: within
-the scheme's own benchmark error) and the energy never rises above its initial value;
+the scheme's own benchmark error) and the energy never rises above its initial value
+(the corrected schemes, which are not conservative: by at most 5%);
 for every scheme with both kernels at h = 1.5 dx, with RK4, and for CSPM and ICSPM with
 the cubic spline and Euler. Without the treatments the same CSPM run blows up, so the
 cloud is a hard one. And the seed's "-" laser configurations at 27k particles (CSPM and

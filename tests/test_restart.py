@@ -62,3 +62,30 @@ def test_restart_after_sigkill_is_bitwise_identical(tmp_path):
     assert ref_rows == new_rows
     ref_xdmf = (tmp_path / "ref" / "fields.xdmf").read_text()
     assert (broken / "fields.xdmf").read_text().count("<Grid Name=") == ref_xdmf.count("<Grid Name=")
+
+
+def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_path):
+    """In process: the rows that a restore rebuilds get the same scheme as in the unbroken
+    run, including the one-sided wall rows of CSPM (surface scheme) next to the hole."""
+    from psph.cases import sheet
+    from psph.cases.verification import config, only
+    from psph.io import checkpoint
+    from psph.parallel import world
+
+    solo = world().split(world().rank)
+    cfg = only(config("laser_27k", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=40e-6",
+                      "time.end=40e-6", "numerics.scheme=CSPM", "numerics.kernel=cubic_spline",
+                      "numerics.h_over_dx=1.5", "numerics.walls=one_sided",
+                      "numerics.volumes=full", "numerics.truncated_rows=scheme"),
+               laser=True, removal=True)
+    unbroken = sheet.Simulation(cfg, solo)
+    for _ in range(unbroken.steps):
+        unbroken.step()
+    assert (unbroken.label == 3).any()  # material was removed
+    path = checkpoint.write_checkpoint(tmp_path, unbroken, [], None)
+    restored = sheet.Simulation(cfg, solo)
+    checkpoint.restore(restored, path, checkpoint.read_state(path))
+    a, b = unbroken.operator, restored.operator
+    np.testing.assert_array_equal(a.surface, b.surface)
+    scale = abs(a.matrix()).max()
+    assert abs(a.matrix() - b.matrix()).max() <= 1e-12 * scale

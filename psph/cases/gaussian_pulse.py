@@ -5,16 +5,16 @@ starts from the exact field at ``t0`` and ends exactly at ``tf``; the outer laye
 particles (on the faces of the cube) keeps its initial exact value, which is below
 1e-19 at ``tf``.
 
-**Numerical stability** (``docs/numerics.md``). The rows within ``2h`` of the fixed
-layer have one-sided supports; there CSPM and ICSPM (and RKPM with the cubic spline at
-1.5 dx) have eigenvalues with a positive real part, up to the spectral radius itself,
-so ``boundary_rows = "PSE"`` (the default) assembles those rows of these schemes
+**Numerical stability** (``docs/numerics.md``). The rows next to the fixed layer
+have one-sided supports (:func:`psph.schemes.stability.near_faces`); there CSPM and ICSPM
+have eigenvalues with a positive real part, up to the spectral radius itself, so
+``boundary_rows = "PSE"`` (the default) assembles those rows of these two schemes
 (:data:`psph.schemes.stability.ONE_SIDED_SCHEMES`) with PSE, as the laser case does its
-surface rows; ``"scheme"`` keeps the run's scheme there. BSH, PSE and FMFS keep their
+surface rows; ``"scheme"`` keeps the run's scheme there. The other schemes keep their
 own rows (they have no growing mode there). On a jittered
-cloud CSPM and ICSPM also grow in the bulk; ``stabilise`` (default on) blends FMFS into
-them (:func:`psph.schemes.stability.blend_for`), on a regular lattice it blends PSE
-into the schemes whose lattice stencil grows. The time step is checked against the
+cloud CSPM and ICSPM (and RKPM, slowly) also grow in the bulk; ``stabilise`` (default
+on) blends FMFS into them (:func:`psph.schemes.stability.blend_for`), on a regular
+lattice it blends PSE into the schemes whose lattice stencil grows. The time step is checked against the
 operator's spectrum (:func:`psph.spectrum.stable_chi`): a ``chi`` above the limit is
 refused unless ``auto_chi`` (lower it to the limit) or ``accept_unstable`` is set.
 
@@ -127,8 +127,9 @@ def setup(config: GaussianPulse, comm):
     n = particles.n_owned
     updated = ~particles.on_face[:n]
     a = config.half_width
-    one_sided = (updated & near_faces(particles.positions[:n], -a, a, radius)
-                 & (config.scheme in ONE_SIDED_SCHEMES))
+    one_sided = (updated & (config.scheme in ONE_SIDED_SCHEMES)
+                 & near_faces(particles.positions[:n], -a, a, radius, config.dx,
+                              ARRANGEMENTS[config.arrangement]))
     operator = assemble_operator(
         particles.positions, particles.volume, neighbors, config.scheme, config.kernel, h,
         config.dx, active_rows=updated, cond_limit=config.cond_limit,
@@ -160,7 +161,8 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
     (the fixed layer) of this rank's owned particles. With ``bounds_every = m > 0`` it holds ``history``: the time,
     the minimum and maximum temperature, the energy ``sum_i V_i T_i`` and the count of
     non-finite values over all particles, at the start, every ``m`` steps and at the end
-    (four collectives each; for long runs that must stay bounded).
+    (three collectives each; for long runs that must stay bounded); a non-finite value
+    ends the run there (``steps`` and ``t_end`` say where).
     """
     clock = comm.wtime
     comm.barrier()
@@ -199,10 +201,12 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
 
     if bounds_every:
         sample()
+    taken = 0
     for k in range(steps):
         integrator.step(field, t, dt, rate)
-        t = config.t0 + (k + 1) * dt
-        if bounds_every and ((k + 1) % bounds_every == 0 or k + 1 == steps):
+        taken = k + 1
+        t = config.t0 + taken * dt
+        if bounds_every and (taken % bounds_every == 0 or taken == steps):
             sample()
             if history["nonfinite"][-1]:
                 break
@@ -218,7 +222,7 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
         "particles": comm.sum(particles.n_owned),
         "updated": count,
         "ranks": comm.size,
-        "steps": steps,
+        "steps": taken,
         "dt": dt,
         "t_end": t,
         "L2": math.sqrt(comm.sum(float(np.dot(error, error))) / count),

@@ -294,13 +294,14 @@ class Simulation:
         # one-sided walls: the rows of a scheme that grows there get the surface scheme
         self.one_sided_rows = np.zeros(n, dtype=np.bool_)
         if num.walls == "one_sided" and num.scheme in ONE_SIDED_SCHEMES:
-            self.one_sided_rows = near_faces(p.positions[:n], lattice.lo, lattice.hi, radius)
+            self.one_sided_rows = near_faces(p.positions[:n], lattice.lo, lattice.hi, radius,
+                                             dx)
         neighbors = build_neighbor_list(p.positions, n, radius, p.gid)
         t_neighbors = _time.perf_counter()
         self.operator = assemble_operator(
             p.positions, p.volume, neighbors, num.scheme, num.kernel, h, dx,
             cond_limit=num.cond_limit,
-            surface_rows=labels.is_surface(self.label[:n]) | self.one_sided_rows,
+            surface_rows=self.surface_flags(np.arange(n)),
             surface_scheme=num.surface_scheme,
             mirror=(lattice.lo, lattice.hi) if num.walls == "mirror" else None,
             stabilise=num.stabilise,
@@ -349,6 +350,16 @@ class Simulation:
             "weights": comm.max(t_weights - t_neighbors),
             "setup": comm.max(t_end - t_start),
         }
+
+    def surface_flags(self, rows, truncated=None) -> np.ndarray:
+        """Which of the owned ``rows`` are assembled with the surface scheme: WALL and
+        SURFACE labels, rows on one-sided supports at the walls (``walls = "one_sided"``)
+        and, given the removal's ``truncated`` mask, rows whose support lost a particle.
+        The one rule for set-up, removal and checkpoint restore."""
+        flags = labels.is_surface(self.label[rows]) | self.one_sided_rows[rows]
+        if truncated is not None:
+            flags |= truncated[rows]
+        return flags
 
     # --- setup helpers ---------------------------------------------------------------
     def _share_template(self) -> int:

@@ -121,8 +121,7 @@ class Removal:
         if self.truncate_to_surface:
             self.truncated[hit] = True
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, self.alive,
-                        labels.is_surface(label[rows]) | self.truncated[rows]
-                        | sim.one_sided_rows[rows])
+                        sim.surface_flags(rows, self.truncated))
         sim.rebuilt_rows_bound(op.stability_bound(rows))
         return int(count)
 

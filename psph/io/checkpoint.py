@@ -107,11 +107,10 @@ def restore(sim, path, state) -> None:
     alive = sim.label != labels.REMOVED
     lost = _rows_with_dead_neighbours(op, alive)
     rows = np.flatnonzero(lost | ~alive[:n])
-    surface = labels.is_surface(sim.label[:n])
     if removal is not None:
-        surface |= removal.truncated
         removal.labels_changed()
-    op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive, surface[rows])
+    op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
+                    sim.surface_flags(rows, removal.truncated if removal is not None else None))
     sim.step_index = int(state["step"])
     sim.t = sim.step_index * sim.dt
     ledger = state["ledger"]

@@ -52,11 +52,11 @@ import numpy as np
 
 MARGIN = 1.1
 
-ONE_SIDED_SCHEMES = ("RKPM", "CSPM", "ICSPM")
-"""Schemes whose rows on one-sided supports (within 2h of a box face that is not
-mirrored, or of a fixed layer) grow, and are therefore given the surface scheme (PSE)
-there: CSPM and ICSPM at up to the spectral radius, RKPM with the cubic spline at
-1.5 dx slowly. BSH, PSE and FMFS rows have no growing mode there."""
+ONE_SIDED_SCHEMES = ("CSPM", "ICSPM")
+"""Schemes whose rows on one-sided supports (cut by a box face that is not mirrored,
+or next to a fixed layer) grow, at up to the spectral radius with h = 1.5 dx even with
+the jitter blend, and are therefore given the surface scheme (PSE by default) there.
+BSH, PSE, FMFS and (blended) RKPM rows have no growing mode there (``docs/numerics.md``)."""
 
 JITTER_BLEND = {"CSPM": 0.3, "ICSPM": 0.3, "RKPM": 0.05}
 """The FMFS fraction blended into each scheme on jittered clouds (others: none)."""
@@ -113,9 +113,12 @@ def blend_for(scheme: str, kernel: str, h_over_dx: float, cloud: str) -> tuple[s
     raise ValueError(f"unknown cloud {cloud!r}; choose one of lattice, jittered")
 
 
-def near_faces(positions, lo, hi, radius) -> np.ndarray:
-    """Particles closer than ``radius`` to a face of the box ``[lo, hi]``: their
-    supports are one-sided unless the face is mirrored."""
+def near_faces(positions, lo, hi, radius, dx, jitter=0.0) -> np.ndarray:
+    """Particles whose support of ``radius`` is cut by a face of the box ``[lo, hi]``
+    (one-sided unless the face is mirrored). The outermost layer of a lattice of
+    spacing ``dx`` sits on the faces, so the support of a particle ``gap`` from a face
+    misses a particle when the first layer beyond it, ``gap + dx`` away less up to
+    ``jitter`` dx of jitter, is inside the radius."""
     positions = np.asarray(positions)
     gap = np.minimum(positions - np.asarray(lo), np.asarray(hi) - positions).min(axis=1)
-    return gap < radius * (1.0 - 1e-9)
+    return gap + dx * (1.0 - jitter) < radius * (1.0 - 1e-9)
