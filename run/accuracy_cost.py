@@ -1,7 +1,7 @@
 """What accuracy costs in time: the accuracy-vs-cost study (issue 5, items 1 and 6).
 
     source run/env.sh
-    .venv/bin/python run/accuracy_cost.py                  # everything, about 40 minutes
+    .venv/bin/python run/accuracy_cost.py                  # everything, about 20 minutes
     .venv/bin/python run/accuracy_cost.py --parts report   # redraw from the CSVs
     .venv/bin/python run/accuracy_cost.py --quick          # a smoke test into out/, 2 min
 
