@@ -25,8 +25,8 @@ One command runs four parts (``--parts`` picks some) and writes ``docs/accuracy-
   and the penetration depth against the finest run, 1.6M particles (FMFS, Wendland,
   h = 1.25 dx); then a step-size sweep for each integrator at 27k and 203k, with the
   error against the same resolution at Euler's chi = 1/16 (the removal front's time
-  error alone) and against 1.6M. ``docs/results/accuracy_cost_laser.csv``,
-  ``..._laser_integrators.csv``.
+  error alone) and against 1.6M; all in ``docs/results/accuracy_cost_laser.csv`` (the
+  sweeps have ``sweep = 1``).
 - ``report``: the Pareto plots (``docs/figures/accuracy_cost_*.png``) and the page.
 
 Times are wall seconds on this 2-core machine, 2 ranks, one Numba thread each, warm JIT
@@ -229,6 +229,9 @@ def laser_part():
                     continue  # above the stability limit
                 row["sweep"] = 1
                 fine = fine or row  # Euler at the smallest chi comes first
+                if (fine["integrator"], fine["chi"]) != ("euler", LASER_SWEEP["euler"][0]):
+                    raise RuntimeError(f"the time-error reference of {res} must be Euler at "
+                                       f"chi = {LASER_SWEEP['euler'][0]}; it did not run")
                 rows.append(against(row, fine, "_time"))
                 _progress(comm, len(rows), None, start, f"sweep {res} {integrator} chi={chi}")
     _write(comm, "accuracy_cost_laser.csv", LASER_FIELDS + ["sweep"],

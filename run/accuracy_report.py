@@ -159,7 +159,7 @@ def plot_laser(rows, path):
         ax.set_ylabel(f"error of the {what} against the finest run")
         ax.grid(alpha=0.3, which="both")
     _finish(plt, fig, axes[0], RESOLUTION_MARKERS, path,
-            "Laser drilling after 150 us: error against the finest run, and cost")
+            "Laser drilling: error against the finest run, and cost")
 
 
 def _median_ratio(rows, key, num, den, by):
@@ -194,23 +194,28 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
     # --- recommendations ------------------------------------------------------------
     out += ["## For a target error, the cheapest configuration (Gaussian pulse)", "",
             "Cheapest by setup + time loop, over every scheme, kernel, h/dx, dx and "
-            "integrator that reaches the target on that arrangement. The pulse's loop is "
-            "short (0.2 time units), so setup dominates; the next table ranks by the loop "
+            "integrator that reaches the target on that arrangement. A run counts as "
+            "reaching it only if the same operator stepped by RK4 does too (its error is "
+            "then the spatial error alone): at these steps Euler's time error cancels part "
+            "of the spatial error, a coincidence of the step size, not accuracy (see the "
+            "caveat above). The L2 shown is the larger of the two. The pulse's loop is "
+            "short (0.2 time units), so setup dominates; the right half ranks by the loop "
             "alone, which is what matters for long runs.", "",
             "| target L2 | arrangement | cheapest (setup + loop) | L2 | time (s) | "
             "cheapest (loop only) | L2 | loop (s) |",
             "|---|---|---|---|---|---|---|---|"]
     for target in PULSE_TARGETS:
         for arrangement in ("regular", "jittered"):
-            ok = [r for r in pulse if r["arrangement"] == arrangement and r["L2"] <= target]
+            ok = [r for r in pulse if r["arrangement"] == arrangement
+                  and r["L2_reliable"] <= target]
             if not ok:
                 out.append(f"| {target:g} | {arrangement} | none reaches it | | | | | |")
                 continue
             a = min(ok, key=lambda r: r["time_total"])
             b = min(ok, key=lambda r: r["time_loop"])
-            out.append(f"| {target:g} | {arrangement} | {_label(a)} | {a['L2']:.2e} | "
-                       f"{a['time_total']:.3f} | {_label(b)} | {b['L2']:.2e} | "
-                       f"{b['time_loop']:.3f} |")
+            out.append(f"| {target:g} | {arrangement} | {_label(a)} | "
+                       f"{a['L2_reliable']:.2e} | {a['time_total']:.3f} | {_label(b)} | "
+                       f"{b['L2_reliable']:.2e} | {b['time_loop']:.3f} |")
     out += ["", "![pulse, setup + loop](figures/accuracy_cost_pulse.png)", "",
             "![pulse, loop only](figures/accuracy_cost_pulse_loop.png)", ""]
     # --- what each step up costs ------------------------------------------------------
@@ -238,7 +243,8 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
               ("scheme", "kernel", "arrangement", "dx")),
              ("h = 1.0 dx -> 1.25 dx (dx = 0.25)", "h_over_dx", 1.0, 1.25,
               ("scheme", "kernel", "arrangement", "dx")),
-             ("dx = 0.5 -> 0.25 (8x particles)", "dx", 0.5, 0.25,
+             (f"dx = 0.5 -> 0.25 ({_particles(pulse, 0.25) / _particles(pulse, 0.5):.2f}x "
+              "particles)", "dx", 0.5, 0.25,
               ("scheme", "kernel", "arrangement", "h_over_dx")),
              ("cubic spline -> Wendland (dx = 0.25)", "kernel", "cubic_spline",
               "wendland_quintic", ("scheme", "h_over_dx", "arrangement", "dx"))]
@@ -253,8 +259,8 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
             out.append(f"| {name} | {arrangement} | {ratio[0]:.2f}x | {ratio[1]:.2f}x | "
                        f"{ratio[2]:.2f}x | {err:.2f}x |")
     # --- time split and memory --------------------------------------------------------
-    out += ["", "## Where the time goes, and memory (dx = 0.25, 68,921 particles, RK4, "
-            "jittered, Wendland, h = 1.5 dx)", "",
+    out += ["", f"## Where the time goes, and memory (dx = 0.25, "
+            f"{_particles(pulse, 0.25):,} particles, RK4, jittered, Wendland, h = 1.5 dx)", "",
             "| scheme | neighbours (s) | weights (s) | stable step (s) | loop (s) | "
             "operator (MB) | neighbour list (MB) | nnz | L2 |",
             "|---|---|---|---|---|---|---|---|---|"]
@@ -288,9 +294,11 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
             "against the exact pulse. Cost is in rate evaluations (one sparse product "
             "each; the loop time is proportional). For each target time error, the fewest "
             "evaluations each integrator needs (interpolated on its sweep: log-log "
-            "between neighbouring step sizes):", "",
+            "between neighbouring step sizes; `<= n`: already met at its largest step), "
+            "and the total error of the cheapest integrator's first sweep point that "
+            "meets the target:", "",
             "| case | target time error | Euler | RK4 | RKC | cheapest | "
-            "total error there |", "|---|---|---|---|---|---|---|"]
+            "its total error |", "|---|---|---|---|---|---|---|"]
     cases = sorted({(r["scheme"], r["kernel"], r["h_over_dx"], r["arrangement"]) for r in sweep})
     for case in cases:
         sub = [r for r in sweep
@@ -300,12 +308,14 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
             for integrator in MARKERS:
                 need[integrator] = _evaluations_for(
                     [r for r in sub if r["integrator"] == integrator], target)
-            best = min(need, key=lambda k: need[k] if need[k] else math.inf)
-            total = min((r["L2"] for r in sub if r["time_error"] <= target), default=math.nan)
-            cells = [f"{need[i]:.0f}" if need[i] else "not reached" for i in MARKERS]
+            best = min(need, key=lambda k: need[k][0] if need[k] else math.inf)
+            there = min((r for r in sub if r["integrator"] == best
+                         and r["time_error"] <= target), key=lambda r: r["evaluations"],
+                        default=None)
+            total = f"{there['L2']:.2e} (chi = {there['chi']:g})" if there else "-"
             out.append(f"| {case[0]} {SHORT[case[1]]} h={case[2]:g} {case[3]} | {target:g} | "
-                       + " | ".join(cells) + f" | {best if need[best] else '-'} | "
-                       f"{total:.2e} |")
+                       + " | ".join(_cell(need[i]) for i in MARKERS)
+                       + f" | {best if need[best] else '-'} | {total} |")
     out += ["", "Every point of the sweeps:", "",
             "| case | integrator | chi | stages | steps | evaluations | time error | total "
             "L2 | loop (s) |", "|---|---|---|---|---|---|---|---|---|"]
@@ -338,7 +348,7 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
                        f"{SHORT[a['kernel']]} h={a['h_over_dx']:g} | "
                        f"{a['removed_volume_pct']:.2f} | {a['removed_error']:.2f} | "
                        f"{a['depth_error']:.2f} | {a['time_total']:.1f} |")
-        out += ["", "By resolution (median over schemes, kernels and h/dx; min - max):", "",
+        out += ["", "By resolution (median over its runs; min - max):", "",
                 "| particles | removed-volume error | depth error (um) | setup (s) | loop (s) |",
                 "|---|---|---|---|---|"]
         for res in ("27k", "203k", "672k"):
@@ -347,11 +357,17 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
                 def span(k):
                     v = [r[k] for r in sub]
                     return f"{statistics.median(v):.2f} ({min(v):.2f} - {max(v):.2f})"
-                out.append(f"| {res} | {span('removed_error')} | {span('depth_error')} | "
-                           f"{span('time_setup')} | {span('time_loop')} |")
+                runs = (f"{len(sub)} runs: " + "/".join(sorted({r["scheme"] for r in sub},
+                                                              key=SCHEMES.index))
+                        + ", " + "/".join(sorted({SHORT[r["kernel"]] for r in sub}))
+                        + ", h = " + "/".join(f"{h:g}" for h in sorted({r["h_over_dx"]
+                                                                        for r in sub})))
+                out.append(f"| {res} ({runs}) | {span('removed_error')} | "
+                           f"{span('depth_error')} | {span('time_setup')} | "
+                           f"{span('time_loop')} |")
         out += ["", "![laser](figures/accuracy_cost_laser.png)", "",
                 "### Integrators and the removal front", "",
-                "Each integrator at growing steps (the scene's FMFS, Wendland, h = 1.5 dx); "
+                f"Each integrator at growing steps ({_laser_case(laser)}); "
                 "the *time error* is against Euler at chi = 1/16 at the same resolution, so "
                 "it is the error the step size alone adds to the removed volume and depth.", "",
                 "| particles | integrator | chi | stages | steps | removed (%) | time error "
@@ -383,23 +399,24 @@ def in_short(pulse, sweep, laser) -> list[str]:
                    f"{'lower' if err >= 1 else 'higher'}.")
     for arrangement in ("jittered", "regular"):
         pts = [r for r in pulse if r["arrangement"] == arrangement]
-        best = min(pts, key=lambda r: r["L2"])
-        cheap = min((r for r in pts if r["L2"] <= 2 * best["L2"]), key=lambda r: r["time_total"])
-        out.append(f"- The lowest error on {arrangement} particles is {best['L2']:.2e} "
-                   f"({_label(best)}, {best['time_total']:.2f} s); within 2x of it, the "
-                   f"cheapest is {_label(cheap)}: {cheap['L2']:.2e} in "
-                   f"{cheap['time_total']:.2f} s.")
+        best = min(pts, key=lambda r: r["L2_reliable"])
+        cheap = min((r for r in pts if r["L2_reliable"] <= 2 * best["L2_reliable"]),
+                    key=lambda r: r["time_total"])
+        out.append(f"- The lowest (spatial) error on {arrangement} particles is "
+                   f"{best['L2_reliable']:.2e} ({_label(best)}, {best['time_total']:.2f} s); "
+                   f"within 2x of it, the cheapest is {_label(cheap)}: "
+                   f"{cheap['L2_reliable']:.2e} in {cheap['time_total']:.2f} s.")
     cases = sorted({(r["scheme"], r["kernel"], r["h_over_dx"], r["arrangement"]) for r in sweep})
     for case in cases:
         sub = [r for r in sweep
                if (r["scheme"], r["kernel"], r["h_over_dx"], r["arrangement"]) == case]
         need = {i: _evaluations_for([r for r in sub if r["integrator"] == i], 1e-4)
                 for i in MARKERS}
-        text = ", ".join(f"{i} {need[i]:.0f}" if need[i] else f"{i} not reached" for i in MARKERS)
+        text = ", ".join(f"{i} {_cell(need[i])}" for i in MARKERS)
+        rk4 = [r for r in sub if r["integrator"] == "rk4"]
+        spatial = f"; the spatial error there is {rk4[0]['L2']:.1e}" if rk4 else ""
         out.append(f"- Time integration ({case[0]}, {SHORT[case[1]]}, h = {case[2]:g} dx, "
-                   f"{case[3]}): rate evaluations for a time error of 1e-4: {text}. "
-                   "The pulse's error is dominated by space, so the integrator mostly "
-                   "changes the cost, not the error.")
+                   f"{case[3]}): rate evaluations for a time error of 1e-4: {text}{spatial}.")
     grid = [r for r in laser if not r["sweep"] and r["resolution"] != "reference"]
     if grid:
         for target in (1.0, 2.0):
@@ -413,41 +430,61 @@ def in_short(pulse, sweep, laser) -> list[str]:
                 break
         sweep_l = [r for r in laser if r["sweep"]]
         for res in ("27k", "203k"):
-            sub = [r for r in sweep_l if r["resolution"] == res]
-            fastest, best = [], {}
-            for integrator in MARKERS:
-                ok = [r for r in sub if r["integrator"] == integrator
-                      and r["removed_error_time"] <= FRONT_REMOVED
-                      and r["depth_error_time"] <= LASER_DX_UM[res] + 1e-9]
-                if ok:
-                    a = best[integrator] = min(ok, key=lambda r: r["time_loop"])
-                    fastest.append(f"{integrator} at chi = {a['chi']:g} ({a['time_loop']:.2f} s)")
-            if fastest:
-                out.append(f"- The removal front at {res}: the fastest loop of each integrator "
-                           f"whose removed volume stays within {FRONT_REMOVED:g} points and "
-                           f"whose depth within one dx ({LASER_DX_UM[res]:g} um) of Euler at "
-                           f"chi = 1/16: " + ", ".join(fastest) + "."
-                           + (" At 27k the removed volume moves by up to several points "
-                              "between neighbouring steps (whole particles leave at once), "
-                              "so 203k is the resolution to judge by." if res == "27k" else ""))
-            if res == "203k" and {"euler", "rkc"} <= set(best):
-                e, c = best["euler"], best["rkc"]
-                verdict = ("beats" if c["time_loop"] < e["time_loop"] else "does not beat")
-                larger = sorted((r for r in sub if r["integrator"] == "rkc"
-                                 and r["chi"] > c["chi"]), key=lambda r: r["chi"])
-                moved = "" if not larger else (
-                    f" The next RKC step moves the front: at chi = {larger[0]['chi']:g} the "
-                    f"depth is off by {larger[0]['depth_error_time']:.1f} um and the removed "
-                    f"volume by {larger[0]['removed_error_time']:.2f} points.")
-                out.append(f"  So on the laser case RKC {verdict} Euler: the removal front, not "
-                           f"stability, caps its step at chi = {c['chi']:g} "
-                           f"({c['time_loop'] / e['time_loop']:.2f}x Euler's loop time at "
-                           f"chi = {e['chi']:g}).{moved}")
+            sub = [r for r in sweep_l if r["resolution"] == res
+                   and not (r["integrator"] == "euler" and r["chi"] == 0.0625)]  # the reference
+            for depth_tol, how in ((0.0, "the same depth"),
+                                   (LASER_DX_UM[res], f"the depth within one dx "
+                                                      f"({LASER_DX_UM[res]:g} um)")):
+                best = {}
+                for integrator in MARKERS:
+                    ok = [r for r in sub if r["integrator"] == integrator
+                          and r["removed_error_time"] <= FRONT_REMOVED
+                          and r["depth_error_time"] <= depth_tol + 1e-9]
+                    if ok:
+                        best[integrator] = min(ok, key=lambda r: r["time_loop"])
+                text = ", ".join(f"{i} at chi = {r['chi']:g} ({r['time_loop']:.2f} s)"
+                                 for i, r in best.items()) or "none but the reference"
+                verdict = ""
+                if {"euler", "rkc"} <= set(best):
+                    e, c = best["euler"], best["rkc"]
+                    verdict = (f" RKC {'beats' if c['time_loop'] < e['time_loop'] else 'does not beat'}"
+                               f" Euler here ({c['time_loop'] / e['time_loop']:.2f}x its loop).")
+                out.append(f"- The removal front at {res}, with the removed volume within "
+                           f"{FRONT_REMOVED:g} points and {how} of Euler at chi = 1/16: the "
+                           f"fastest step of each integrator is {text}.{verdict}")
+            if res == "27k":
+                out.append("  At 27k the removed volume moves by several points between "
+                           "neighbouring steps (whole particles leave at once): judge by 203k.")
+            larger = sorted((r for r in sub if r["integrator"] == "rkc" and r["chi"] >= 2),
+                            key=lambda r: r["chi"])
+            if res == "203k" and larger:
+                out.append(f"  The removal front, not stability, limits RKC: at chi = "
+                           f"{larger[0]['chi']:g} the depth is off by "
+                           f"{larger[0]['depth_error_time']:.1f} um and the removed volume by "
+                           f"{larger[0]['removed_error_time']:.2f} points. (Euler's sweep stops "
+                           f"at chi = {max(r['chi'] for r in sub if r['integrator'] == 'euler'):g}.)")
         cancel = _euler_cancellation(pulse, sweep)
         if cancel:
             out.append(cancel)
     out.append("")
     return out
+
+
+def _cell(need):
+    """A table cell for :func:`_evaluations_for`'s answer."""
+    if not need:
+        return "not reached"
+    value, bound = need
+    return f"<= {value:.0f}" if bound else f"{value:.0f}"
+
+
+def _particles(pulse, dx):
+    return int(max(r["particles"] for r in pulse if r["dx"] == dx))
+
+
+def _laser_case(laser):
+    r = next(r for r in laser if r["sweep"])
+    return f"{r['scheme']}, {SHORT[r['kernel']]}, h = {r['h_over_dx']:g} dx"
 
 
 def _euler_cancellation(pulse, sweep):
@@ -467,34 +504,46 @@ def _euler_cancellation(pulse, sweep):
     detail = ""
     if e and k:
         euler = sorted((r for r in fmfs if r["integrator"] == "euler"), key=lambda r: r["chi"])
-        detail = (f" (FMFS, Wendland, jittered: Euler's time error {e['time_error']:.1e} "
+        detail = (f" ({e['scheme']}, {SHORT[e['kernel']]}, h = {e['h_over_dx']:g} dx, "
+                  f"{e['arrangement']}: Euler's time error {e['time_error']:.1e} "
                   f"against RK4's {k['time_error']:.0e}, yet total errors "
                   + ", ".join(f"{r['L2']:.1e} at chi = {r['chi']:g}" for r in euler)
                   + f" against RK4's {k['L2']:.1e})")
     return (f"- Caveat: at dx = 0.25 and chi = 0.25 Euler's total error is below RK4's in "
             f"{lower} of {len(both)} configurations. That is not accuracy: Euler's "
             "first-order time error has the opposite sign of the spatial error and cancels "
-            f"part of it, by an amount that depends on the step{detail}. The tables below "
-            "rank what was measured, so they pick Euler where it cancels; RK4's total error "
-            "is the spatial error alone.")
+            f"part of it, by an amount that depends on the step{detail}. RK4's total error "
+            "is the spatial error alone, so the tables below count a run as reaching a "
+            "target only if RK4 with the same operator does; the plots show the measured "
+            "errors, cancellation included.")
 
 
 def _evaluations_for(points, target):
-    """Rate evaluations at which ``time_error`` reaches ``target``, interpolated log-log
-    between the sweep's neighbouring points; None if no point reaches it."""
+    """``(evaluations, bound)`` at which ``time_error`` reaches ``target``: interpolated
+    log-log between the sweep's neighbouring points, or, when the cheapest point already
+    meets it, that point's count as an upper bound (``bound`` True); None if no point
+    reaches it."""
     pts = sorted(points, key=lambda r: r["evaluations"])
+    if not pts:
+        return None
+    if pts[0]["time_error"] <= target:
+        return pts[0]["evaluations"], True
     for a, b in zip(pts, pts[1:]):
-        if b["time_error"] <= target < a["time_error"] and a["time_error"] > 0 and b["time_error"] > 0:
+        if b["time_error"] <= target < a["time_error"] and b["time_error"] > 0:
             f = math.log(target / a["time_error"]) / math.log(b["time_error"] / a["time_error"])
             return math.exp(math.log(a["evaluations"])
-                            + f * math.log(b["evaluations"] / a["evaluations"]))
-    ok = [r["evaluations"] for r in pts if r["time_error"] <= target]
-    return min(ok) if ok else None
+                            + f * math.log(b["evaluations"] / a["evaluations"])), False
+    return None
 
 
 def report(results, figures, page):
     figures.mkdir(parents=True, exist_ok=True)
     pulse = _read(results / "accuracy_cost_pulse.csv")
+    spatial = {(r["scheme"], r["kernel"], r["h_over_dx"], r["dx"], r["arrangement"]): r["L2"]
+               for r in pulse if r["integrator"] == "rk4"}
+    for r in pulse:  # an error counts only as low as RK4's with the same operator
+        key = (r["scheme"], r["kernel"], r["h_over_dx"], r["dx"], r["arrangement"])
+        r["L2_reliable"] = max(r["L2"], spatial.get(key, r["L2"]))
     sweep = _read(results / "accuracy_cost_pulse_integrators.csv")
     laser = _read(results / "accuracy_cost_laser.csv")
     jit_path = results / "accuracy_cost_jit.csv"

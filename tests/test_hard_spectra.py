@@ -9,7 +9,8 @@ part above 1e-8 of its spectral radius. The clouds:
   (a cloud and seed that were not used to size the FMFS blend);
 - the laser sheet with the cubic spline at h = 1.5 dx after material has been removed
   (rows cut by the hole), with mirror and with one-sided walls;
-- a regular lattice with h = 1.5 dx and the cubic spline (the lattice PSE blend).
+- the regular lattice, every scheme, both kernels and h/dx in {1, 1.25, 1.5} (one-sided
+  rows at the fixed layer; the lattice PSE blend).
 
 And, so that the clouds are shown to be hard and each fix to be needed: without any
 treatment CSPM and ICSPM grow on the jittered cloud; without the FMFS blend CSPM, ICSPM
@@ -69,7 +70,9 @@ def test_the_jittered_cloud_is_hard_without_the_treatments(scheme, kernel):
 @pytest.mark.parametrize("scheme, kernel, h_over_dx, threshold", [
     ("CSPM", "cubic_spline", 1.0, 1e-2), ("ICSPM", "wendland_quintic", 1.25, 1e-2),
     ("RKPM", "cubic_spline", 1.5, 1e-4)])
-def test_without_the_blend_the_bulk_grows(scheme, kernel, h_over_dx, threshold):
+def test_without_the_blend_the_jittered_cloud_grows(scheme, kernel, h_over_dx, threshold):
+    """With PSE on the one-sided rows (CSPM, ICSPM) or none needed (RKPM), only the
+    blend stands between these operators and a growing mode."""
     assert rightmost(pulse_operator(scheme, kernel, h_over_dx, stabilise=False)) > threshold
 
 
@@ -115,7 +118,11 @@ def test_bsh_and_pse_rows_cut_by_the_hole_need_no_treatment(scheme):
     assert rightmost(a) <= ROUND_OFF
 
 
+@pytest.mark.parametrize("kernel", KERNELS)
+@pytest.mark.parametrize("h_over_dx", (1.0, 1.25, 1.5))
 @pytest.mark.parametrize("scheme", SCHEMES)
-def test_no_growing_mode_on_the_lattice_with_the_wide_cubic_spline(scheme):
-    a = pulse_operator(scheme, "cubic_spline", 1.5, arrangement="regular")  # the PSE blend
+def test_no_growing_mode_on_the_regular_lattice(scheme, kernel, h_over_dx):
+    """The lattice's one-sided rows and its bulk (the PSE blend for the cubic spline at
+    1.25 and 1.5 dx), with the exact one-sided band of ``near_faces``."""
+    a = pulse_operator(scheme, kernel, h_over_dx, arrangement="regular")
     assert rightmost(a) <= ROUND_OFF

@@ -67,6 +67,7 @@ def test_restart_after_sigkill_is_bitwise_identical(tmp_path):
 def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_path):
     """In process: the rows that a restore rebuilds get the same scheme as in the unbroken
     run, including the one-sided wall rows of CSPM (surface scheme) next to the hole."""
+    from psph import labels
     from psph.cases import sheet
     from psph.cases.verification import config, only
     from psph.io import checkpoint
@@ -81,7 +82,7 @@ def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_pa
     unbroken = sheet.Simulation(cfg, solo)
     for _ in range(unbroken.steps):
         unbroken.step()
-    assert (unbroken.label == 3).any()  # material was removed
+    assert (unbroken.label == labels.REMOVED).any()  # material was removed
     path = checkpoint.write_checkpoint(tmp_path, unbroken, [], None)
     restored = sheet.Simulation(cfg, solo)
     checkpoint.restore(restored, path, checkpoint.read_state(path))
