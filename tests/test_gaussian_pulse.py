@@ -130,3 +130,29 @@ def test_the_treatments_are_reported_and_switch_off(comm):
     assert off["blend"] == 0.0 and off["boundary_rows_pse"] == 0
     fmfs = run(GaussianPulse(scheme="FMFS", dx=0.5), comm)  # no growing modes: untouched
     assert fmfs["blend"] == 0.0 and fmfs["boundary_rows_pse"] == 0
+
+
+def test_switching_a_needed_treatment_off_warns(comm):
+    import logging
+
+    class Keep(logging.Handler):
+        def __init__(self):
+            super().__init__(logging.WARNING)
+            self.messages = []
+
+        def emit(self, record):
+            self.messages.append(record.getMessage())
+
+    keep = Keep()
+    log = logging.getLogger("psph")  # psph.log's logger, whatever stream it writes to
+    log.addHandler(keep)
+    try:
+        run(GaussianPulse(scheme="CSPM", dx=1.0, stabilise=False), comm)
+        assert any("positive real part in the jittered cloud's bulk" in m
+                   for m in keep.messages)
+        keep.messages.clear()
+        run(GaussianPulse(scheme="FMFS", dx=1.0, stabilise=False, boundary_rows="scheme"),
+            comm)
+        assert not keep.messages  # FMFS needs neither treatment
+    finally:
+        log.removeHandler(keep)

@@ -40,7 +40,8 @@ from psph.neighbors import build_neighbor_list
 from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning
 from psph.parallel import distribute_lattice
 from psph.schemes import scheme_name
-from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces
+from psph.log import logger
+from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces, untreated_modes
 
 ARRANGEMENTS = {"regular": 0.0, "jittered": 0.25}
 BOUNDARY_ROWS = ("PSE", "scheme")
@@ -169,6 +170,11 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
     t_start = clock()
     particles, halo, operator, marks = setup(config, comm)
     t_lattice, t_neighbors, t_weights = marks["lattice"], marks["neighbors"], marks["weights"]
+    warning = untreated_modes(config.scheme, config.kernel, config.h_over_dx,
+                              "lattice" if config.arrangement == "regular" else "jittered",
+                              config.stabilise, config.boundary_rows == "scheme")
+    if warning and comm.is_root:  # the same on every rank: say it once
+        logger(comm).warning(warning)
     updated = ~particles.on_face[: particles.n_owned]
     stability, problem = spectrum.stable_chi(
         operator, halo, comm, particles.gid, integrator=config.integrator, chi=config.chi,

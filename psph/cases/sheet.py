@@ -42,7 +42,7 @@ from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning, s
 from psph.parallel import distribute_lattice
 from psph.parallel.decomposition import VOLUMES
 from psph.schemes import SCHEMES
-from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces
+from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces, untreated_modes
 
 WALLS = ("mirror", "one_sided")
 MAX_STEPS = 10_000_000
@@ -310,6 +310,11 @@ class Simulation:
         if num.template:
             self._share_template()
         t_weights = _time.perf_counter()
+        warning = untreated_modes(num.scheme, num.kernel, num.h_over_dx, "lattice",
+                                  num.stabilise, num.walls == "one_sided"
+                                  and num.surface_scheme in ONE_SIDED_SCHEMES)
+        if warning and comm.is_root:  # the same on every rank: say it once
+            logger(comm).warning(warning)
 
         self.alpha = mat.diffusivity
         self.melting_temperature = mat.melting_temperature

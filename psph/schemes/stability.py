@@ -122,3 +122,20 @@ def near_faces(positions, lo, hi, radius, dx, jitter=0.0) -> np.ndarray:
     positions = np.asarray(positions)
     gap = np.minimum(positions - np.asarray(lo), np.asarray(hi) - positions).min(axis=1)
     return gap + dx * (1.0 - jitter) < radius * (1.0 - 1e-9)
+
+
+def untreated_modes(scheme: str, kernel: str, h_over_dx: float, cloud: str, stabilise: bool,
+                    one_sided_untreated: bool) -> str | None:
+    """A warning naming the growing modes that a run leaves in place (None: none known):
+    the treatments of this module switched off where they are needed."""
+    left = []
+    if not stabilise and blend_for(scheme, kernel, h_over_dx, cloud)[1] > 0.0:
+        left.append(f"the {cloud} cloud's bulk (stabilise = false)")
+    if one_sided_untreated and scheme in ONE_SIDED_SCHEMES:
+        left.append("the one-sided rows")
+    if not left:
+        return None
+    return (f"{scheme} with the {kernel} at h = {h_over_dx} dx has eigenvalues with a "
+            f"positive real part in {' and '.join(left)}: modes that grow whatever the time "
+            f"step (measured rates: docs/numerics.md, 'Growing modes on hard clouds', "
+            f"run/hard_spectra.py)")
