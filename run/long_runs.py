@@ -175,7 +175,8 @@ def write_outputs(pulses, histories, lasers, elapsed, ranks, dx, quick):
 
 def plot(histories, path, dx):
     """Left: the peak, every cubic-spline h = 1.5 dx run with the raw ones (log scale: they
-    blow up). Middle and right: the shipped runs alone, minimum and energy (linear)."""
+    blow up). Middle and right: the shipped runs alone, the peak against the free-space
+    decay and the energy (linear; the minimum never moves, see the table)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -190,10 +191,13 @@ def plot(histories, path, dx):
         e0, m0 = hist["energy"][0], hist["max"][0]
         axes[0].plot(hist["t"], [m / m0 for m in hist["max"]], style, label=label)
         if treated:
-            axes[1].plot(hist["t"], [m / m0 for m in hist["min"]], style, label=label)
+            axes[1].plot(hist["t"], [m / m0 for m in hist["max"]], style, label=label)
             axes[2].plot(hist["t"], [e / e0 for e in hist["energy"]], style, label=label)
+    t = [x for x in next(iter(histories.values()))["t"]]
+    axes[1].plot(t, [(t[0] / x) ** 1.5 for x in t], "k--", lw=1, label="free space (t0/t)^1.5")
+    axes[1].legend(fontsize=7)
     for ax, title in zip(axes, ("max T / max T(t0), raw runs too",
-                                "min T / max T(t0), shipped runs",
+                                "max T / max T(t0), shipped runs",
                                 "energy / energy(t0), shipped runs")):
         ax.set_title(title)
         ax.set_xlabel("t")
