@@ -243,7 +243,7 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
               ("scheme", "kernel", "arrangement", "dx")),
              ("h = 1.0 dx -> 1.25 dx (dx = 0.25)", "h_over_dx", 1.0, 1.25,
               ("scheme", "kernel", "arrangement", "dx")),
-             (f"dx = 0.5 -> 0.25 ({_particles(pulse, 0.25) / _particles(pulse, 0.5):.2f}x "
+             (f"dx = 0.5 -> 0.25 ({_particles(pulse, 0.25) / max(_particles(pulse, 0.5), 1):.2f}x "
               "particles)", "dx", 0.5, 0.25,
               ("scheme", "kernel", "arrangement", "h_over_dx")),
              ("cubic spline -> Wendland (dx = 0.25)", "kernel", "cubic_spline",
@@ -432,6 +432,7 @@ def in_short(pulse, sweep, laser) -> list[str]:
         for res in ("27k", "203k"):
             sub = [r for r in sweep_l if r["resolution"] == res
                    and not (r["integrator"] == "euler" and r["chi"] == 0.0625)]  # the reference
+            within = {}
             for depth_tol, how in ((0.0, "the same depth"),
                                    (LASER_DX_UM[res], f"the depth within one dx "
                                                       f"({LASER_DX_UM[res]:g} um)")):
@@ -452,17 +453,23 @@ def in_short(pulse, sweep, laser) -> list[str]:
                 out.append(f"- The removal front at {res}, with the removed volume within "
                            f"{FRONT_REMOVED:g} points and {how} of Euler at chi = 1/16: the "
                            f"fastest step of each integrator is {text}.{verdict}")
+                within = best
             if res == "27k":
                 out.append("  At 27k the removed volume moves by several points between "
                            "neighbouring steps (whole particles leave at once): judge by 203k.")
-            larger = sorted((r for r in sub if r["integrator"] == "rkc" and r["chi"] >= 2),
-                            key=lambda r: r["chi"])
+            rkc = within.get("rkc")  # the fastest RKC step within the looser tolerance
+            larger = sorted((r for r in sub if r["integrator"] == "rkc" and rkc is not None
+                             and r["chi"] > rkc["chi"]), key=lambda r: r["chi"])
             if res == "203k" and larger:
-                out.append(f"  The removal front, not stability, limits RKC: at chi = "
-                           f"{larger[0]['chi']:g} the depth is off by "
-                           f"{larger[0]['depth_error_time']:.1f} um and the removed volume by "
-                           f"{larger[0]['removed_error_time']:.2f} points. (Euler's sweep stops "
-                           f"at chi = {max(r['chi'] for r in sub if r['integrator'] == 'euler'):g}.)")
+                n = larger[0]
+                euler_max = max((r["chi"] for r in sub if r["integrator"] == "euler"),
+                                default=None)
+                out.append(f"  The removal front, not stability, limits RKC: its next step, "
+                           f"chi = {n['chi']:g}, is stable but puts the depth "
+                           f"{n['depth_error_time']:.1f} um and the removed volume "
+                           f"{n['removed_error_time']:.2f} points off."
+                           + ("" if euler_max is None
+                              else f" (Euler's sweep stops at chi = {euler_max:g}.)"))
         cancel = _euler_cancellation(pulse, sweep)
         if cancel:
             out.append(cancel)
@@ -479,12 +486,14 @@ def _cell(need):
 
 
 def _particles(pulse, dx):
-    return int(max(r["particles"] for r in pulse if r["dx"] == dx))
+    """The particle count of the pulse runs at ``dx`` (0 if there are none)."""
+    return int(max((r["particles"] for r in pulse if r["dx"] == dx), default=0))
 
 
 def _laser_case(laser):
-    r = next(r for r in laser if r["sweep"])
-    return f"{r['scheme']}, {SHORT[r['kernel']]}, h = {r['h_over_dx']:g} dx"
+    r = next((r for r in laser if r["sweep"]), None)
+    return "no sweep" if r is None else (
+        f"{r['scheme']}, {SHORT[r['kernel']]}, h = {r['h_over_dx']:g} dx")
 
 
 def _euler_cancellation(pulse, sweep):

@@ -143,8 +143,10 @@ def test_switching_a_needed_treatment_off_warns(comm):
         def emit(self, record):
             self.messages.append(record.getMessage())
 
+    from psph.log import logger
+
     keep = Keep()
-    log = logging.getLogger("psph")  # psph.log's logger, whatever stream it writes to
+    log = logger(comm)  # configured first: configuring replaces its handlers
     log.addHandler(keep)
     try:
         run(GaussianPulse(scheme="CSPM", dx=1.0, stabilise=False), comm)
@@ -153,6 +155,9 @@ def test_switching_a_needed_treatment_off_warns(comm):
         keep.messages.clear()
         run(GaussianPulse(scheme="FMFS", dx=1.0, stabilise=False, boundary_rows="scheme"),
             comm)
-        assert not keep.messages  # FMFS needs neither treatment
+        run(GaussianPulse(scheme="RKPM", dx=1.0, stabilise=False), comm)  # Wendland: no mode
+        assert not keep.messages  # FMFS needs neither treatment, RKPM here not the blend
+        run(GaussianPulse(scheme="ICSPM", dx=1.0, boundary_rows="scheme"), comm)
+        assert any("the one-sided rows (ICSPM)" in m for m in keep.messages)
     finally:
         log.removeHandler(keep)

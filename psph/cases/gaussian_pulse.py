@@ -170,9 +170,14 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
     t_start = clock()
     particles, halo, operator, marks = setup(config, comm)
     t_lattice, t_neighbors, t_weights = marks["lattice"], marks["neighbors"], marks["weights"]
+    # the first updated layer is (1 - jitter) dx from the face at the least: are there
+    # one-sided rows at all (near_faces), and which scheme do they get?
+    jitter = ARRANGEMENTS[config.arrangement]
+    one_sided = (config.scheme if config.boundary_rows == "scheme"
+                 and 2.0 * (1.0 - jitter) < SUPPORT_FACTOR * config.h_over_dx else None)
     warning = untreated_modes(config.scheme, config.kernel, config.h_over_dx,
                               "lattice" if config.arrangement == "regular" else "jittered",
-                              config.stabilise, config.boundary_rows == "scheme")
+                              config.stabilise, one_sided)
     if warning and comm.is_root:  # the same on every rank: say it once
         logger(comm).warning(warning)
     updated = ~particles.on_face[: particles.n_owned]

@@ -311,8 +311,8 @@ class Simulation:
             self._share_template()
         t_weights = _time.perf_counter()
         warning = untreated_modes(num.scheme, num.kernel, num.h_over_dx, "lattice",
-                                  num.stabilise, num.walls == "one_sided"
-                                  and num.surface_scheme in ONE_SIDED_SCHEMES)
+                                  num.stabilise,  # one-sided walls: their rows get this
+                                  num.surface_scheme if num.walls == "one_sided" else None)
         if warning and comm.is_root:  # the same on every rank: say it once
             logger(comm).warning(warning)
 

@@ -124,15 +124,28 @@ def near_faces(positions, lo, hi, radius, dx, jitter=0.0) -> np.ndarray:
     return gap + dx * (1.0 - jitter) < radius * (1.0 - 1e-9)
 
 
+def _bulk_grows(scheme: str, kernel: str, h_over_dx: float, cloud: str) -> bool:
+    """Whether the raw interior rows of ``scheme`` are known to grow on ``cloud``: the
+    lattice symbol (:func:`pse_blend`), or the measured jittered spectra (CSPM and ICSPM
+    at every kernel and h; RKPM with the cubic spline at 1.5 dx)."""
+    if cloud == "lattice":
+        return pse_blend(scheme, kernel, h_over_dx) > 0.0
+    if scheme in ("CSPM", "ICSPM"):
+        return True
+    return scheme == "RKPM" and kernel == "cubic_spline" and h_over_dx >= 1.5
+
+
 def untreated_modes(scheme: str, kernel: str, h_over_dx: float, cloud: str, stabilise: bool,
-                    one_sided_untreated: bool) -> str | None:
+                    one_sided_scheme: str | None) -> str | None:
     """A warning naming the growing modes that a run leaves in place (None: none known):
-    the treatments of this module switched off where they are needed."""
+    the treatments of this module switched off where they are needed.
+    ``one_sided_scheme``: the scheme of the rows on one-sided supports (None: there are
+    none)."""
     left = []
-    if not stabilise and blend_for(scheme, kernel, h_over_dx, cloud)[1] > 0.0:
+    if not stabilise and _bulk_grows(scheme, kernel, h_over_dx, cloud):
         left.append(f"the {cloud} cloud's bulk (stabilise = false)")
-    if one_sided_untreated and scheme in ONE_SIDED_SCHEMES:
-        left.append("the one-sided rows")
+    if one_sided_scheme in ONE_SIDED_SCHEMES:
+        left.append(f"the one-sided rows ({one_sided_scheme})")
     if not left:
         return None
     return (f"{scheme} with the {kernel} at h = {h_over_dx} dx has eigenvalues with a "
