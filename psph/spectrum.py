@@ -99,24 +99,30 @@ def choose_chi(chi: float, st: dict, accept_unstable: bool, auto_chi: bool, what
                  f"Gershgorin {st['gershgorin_bound']:.4g})")
 
 
-def stable_chi(op, halo, comm, gid, *, integrator: str, chi: float, dx: float,
-               rkc_stages: int = 0, power: bool = True, accept_unstable: bool = False,
-               auto_chi: bool = False, what: str = "this operator"):
-    """The stability record of ``op`` for ``integrator`` at the requested ``chi``
+def stable_chi(op, halo, comm, gid, settings, dx: float, what: str, keys: str = ""):
+    """The stability record of ``op`` for the integrator of ``settings`` at its ``chi``
     (collective; the same on every rank): :func:`spectral_bounds`, :func:`chi_limits`,
     ``stages`` (RKC: ``rkc_stages``, or the fewest stable at ``chi``; else None), ``chi``
-    (what to run with, :func:`choose_chi`) and ``chi_requested``. Returns ``(record,
-    problem)``; ``problem`` is None or the reason to refuse the run."""
-    st = spectral_bounds(op, halo, comm, gid, power=power)
+    (what to run with, :func:`choose_chi`) and ``chi_requested``.
+
+    ``settings`` has the attributes ``integrator``, ``chi``, ``rkc_stages``,
+    ``stability_estimate``, ``accept_unstable`` and ``auto_chi`` (a scene's numerics).
+    Returns ``(record, problem)``; ``problem`` is None or the message to refuse the run
+    with, naming the keys with the prefix ``keys`` (e.g. ``"numerics."``)."""
+    integrator, chi = settings.integrator, settings.chi
+    st = spectral_bounds(op, halo, comm, gid, power=settings.stability_estimate == "power")
     stages = None
     if integrator == "rkc":  # as many stages as chi needs, or the ones asked for
         need = chi * st["spectral_bound"] * dx * dx  # dt alpha |lambda|_max
-        stages = rkc_stages or RKC.stages_for(need)
+        stages = settings.rkc_stages or RKC.stages_for(need)
         interval = RKC.interval(stages)
     else:
         interval = INTEGRATORS[integrator].real_stability_limit
     st = chi_limits(st, interval, dx)
     st["stages"] = stages
-    run_chi, problem = choose_chi(chi, st, accept_unstable, auto_chi,
+    run_chi, problem = choose_chi(chi, st, settings.accept_unstable, settings.auto_chi,
                                   f"the {integrator} integrator for {what}")
+    if problem:
+        problem = (f"{keys}{problem}; lower {keys}chi, or set {keys}auto_chi = true to "
+                   f"lower it to the limit, or {keys}accept_unstable = true to run anyway")
     return {**st, "chi": run_chi, "chi_requested": chi}, problem

@@ -41,7 +41,8 @@ from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning
 from psph.parallel import distribute_lattice
 from psph.schemes import scheme_name
 from psph.log import logger
-from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces, untreated_modes
+from psph.schemes.stability import (ONE_SIDED_SCHEMES, any_cut_support, near_faces,
+                                    untreated_modes)
 
 ARRANGEMENTS = {"regular": 0.0, "jittered": 0.25}
 BOUNDARY_ROWS = ("PSE", "scheme")
@@ -145,14 +146,13 @@ def setup(config: GaussianPulse, comm):
 
 def _bounds(field, volume, n, comm) -> tuple:
     """``(min T, max T, sum V T, non-finite count)`` over all owned particles
-    (collective; NaN-safe: the non-finite ones are counted, not compared)."""
+    (one collective; NaN-safe: the non-finite ones are counted, not compared)."""
     own = field[:n]
     finite = np.isfinite(own)
-    sums = comm.sum_array(np.array([float(np.dot(volume[:n][finite], own[finite])),
-                                    float(n - np.count_nonzero(finite))]))
-    lo = comm.min(float(own[finite].min(initial=np.inf)))
-    hi = comm.max(float(own[finite].max(initial=-np.inf)))
-    return lo, hi, float(sums[0]), int(sums[1])
+    sums, maxs = comm.sum_and_max(
+        [float(np.dot(volume[:n][finite], own[finite])), float(n - np.count_nonzero(finite))],
+        [-float(own[finite].min(initial=np.inf)), float(own[finite].max(initial=-np.inf))])
+    return -float(maxs[0]), float(maxs[1]), float(sums[0]), int(sums[1])
 
 
 def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int = 0) -> dict:
@@ -162,7 +162,7 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
     (the fixed layer) of this rank's owned particles. With ``bounds_every = m > 0`` it holds ``history``: the time,
     the minimum and maximum temperature, the energy ``sum_i V_i T_i`` and the count of
     non-finite values over all particles, at the start, every ``m`` steps and at the end
-    (three collectives each; for long runs that must stay bounded); a non-finite value
+    (one collective each; for long runs that must stay bounded); a non-finite value
     ends the run there (``steps`` and ``t_end`` say where).
     """
     clock = comm.wtime
@@ -170,11 +170,9 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
     t_start = clock()
     particles, halo, operator, marks = setup(config, comm)
     t_lattice, t_neighbors, t_weights = marks["lattice"], marks["neighbors"], marks["weights"]
-    # the first updated layer is (1 - jitter) dx from the face at the least: are there
-    # one-sided rows at all (near_faces), and which scheme do they get?
-    jitter = ARRANGEMENTS[config.arrangement]
-    one_sided = (config.scheme if config.boundary_rows == "scheme"
-                 and 2.0 * (1.0 - jitter) < SUPPORT_FACTOR * config.h_over_dx else None)
+    # are there one-sided rows at all, and which scheme do they get?
+    one_sided = (config.scheme if config.boundary_rows == "scheme" and any_cut_support(
+        SUPPORT_FACTOR * config.h_over_dx, 1.0, ARRANGEMENTS[config.arrangement]) else None)
     warning = untreated_modes(config.scheme, config.kernel, config.h_over_dx,
                               "lattice" if config.arrangement == "regular" else "jittered",
                               config.stabilise, one_sided)
@@ -182,15 +180,11 @@ def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int
         logger(comm).warning(warning)
     updated = ~particles.on_face[: particles.n_owned]
     stability, problem = spectrum.stable_chi(
-        operator, halo, comm, particles.gid, integrator=config.integrator, chi=config.chi,
-        dx=config.dx, rkc_stages=config.rkc_stages,
-        power=config.stability_estimate == "power", accept_unstable=config.accept_unstable,
-        auto_chi=config.auto_chi,
-        what=f"this operator ({config.scheme}, {config.kernel}, h = {config.h_over_dx} dx, "
-             f"{config.arrangement}, boundary rows {config.boundary_rows})")
+        operator, halo, comm, particles.gid, config, config.dx,
+        f"this operator ({config.scheme}, {config.kernel}, h = {config.h_over_dx} dx, "
+        f"{config.arrangement}, boundary rows {config.boundary_rows})")
     if problem:
-        raise UnstableStep(f"{problem}; lower chi, or set auto_chi = true to lower it to "
-                           f"the limit, or accept_unstable = true to run anyway")
+        raise UnstableStep(problem)
     t_stability = clock()
 
     field = exact(particles.positions, config.t0, config.alpha)

@@ -380,16 +380,11 @@ class Simulation:
         bound; ``numerics.stability_estimate = "gershgorin"`` uses the bound alone)."""
         num = self.config.numerics
         st, problem = spectrum.stable_chi(
-            self.operator, self.halo, self.comm, self.particles.gid, integrator=num.integrator,
-            chi=num.chi, dx=self.dx, rkc_stages=num.rkc_stages,
-            power=num.stability_estimate == "power", accept_unstable=num.accept_unstable,
-            auto_chi=num.auto_chi,
-            what=f"this operator ({num.scheme}/{num.surface_scheme}, {num.kernel}, "
-                 f"h = {num.h_over_dx} dx)")
+            self.operator, self.halo, self.comm, self.particles.gid, num, self.dx,
+            f"this operator ({num.scheme}/{num.surface_scheme}, {num.kernel}, "
+            f"h = {num.h_over_dx} dx)", keys="numerics.")
         if problem:
-            raise SetupError(f"numerics.{problem}; lower numerics.chi, or set "
-                             f"numerics.auto_chi = true to lower it to the limit, or "
-                             f"numerics.accept_unstable = true to run anyway")
+            raise SetupError(problem)
         return st
 
     def rebuilt_rows_bound(self, local_bound):

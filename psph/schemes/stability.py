@@ -121,6 +121,16 @@ def near_faces(positions, lo, hi, radius, dx, jitter=0.0) -> np.ndarray:
     ``jitter`` dx of jitter, is inside the radius."""
     positions = np.asarray(positions)
     gap = np.minimum(positions - np.asarray(lo), np.asarray(hi) - positions).min(axis=1)
+    return _cut(gap, radius, dx, jitter)
+
+
+def any_cut_support(radius, dx, jitter=0.0) -> bool:
+    """Whether :func:`near_faces` flags any row beyond the face layer: the first layer
+    inside sits at least ``(1 - jitter) dx`` from the face."""
+    return bool(_cut(dx * (1.0 - jitter), radius, dx, jitter))
+
+
+def _cut(gap, radius, dx, jitter):
     return gap + dx * (1.0 - jitter) < radius * (1.0 - 1e-9)
 
 
