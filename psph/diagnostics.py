@@ -42,18 +42,37 @@ class EnergyLedger:
         scale = max(abs(self.absorbed), abs(self.lost), abs(stored), 1e-300)
         return abs(self.residual(stored)) / scale
 
+    def as_dict(self) -> dict:
+        return {"absorbed": self.absorbed, "lost": self.lost, "removed": self.removed}
+
+    def restore(self, state: dict) -> None:
+        self.absorbed, self.lost, self.removed = (state["absorbed"], state["lost"],
+                                                  state["removed"])
+
 
 class TimeSeries:
     """Rows of diagnostics kept in memory and, on the root rank, appended to a CSV file
-    (flushed every row, so a run that fails keeps everything up to its last step)."""
+    (flushed every row, so a run that fails keeps everything up to its last step).
+
+    An observer of the driver loop (:mod:`psph.driver`), carried through checkpoints."""
+
+    key = "series"
 
     def __init__(self, path=None):
         self.rows: list[dict] = []
+        self.path = path
         self._file = None
-        if path is not None:
-            self._file = open(path, "w", newline="")  # noqa: SIM115 - closed in close()
+        self._writer = None
+
+    def start(self, sim=None):
+        """Open the CSV file (if any) and write the rows so far: nothing is written, or
+        truncated, before the run starts (a restart that fails leaves the file alone)."""
+        if self.path is not None and self._file is None:
+            self._file = open(self.path, "w", newline="")  # noqa: SIM115 - closed in close()
             self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
             self._writer.writeheader()
+            self._writer.writerows(self.rows)
+            self._file.flush()
 
     def append(self, row: dict):
         self.rows.append(row)
@@ -61,10 +80,22 @@ class TimeSeries:
             self._writer.writerow(row)
             self._file.flush()
 
-    def column(self, name):
-        return [r[name] for r in self.rows]
-
     def close(self):
         if self._file is not None:
             self._file.close()
             self._file = None
+
+    def after_step(self, sim, row):
+        self.append(row)
+
+    def finish(self, sim):
+        self.close()
+
+    def failed(self, sim, error):
+        self.close()
+
+    def state(self) -> dict:
+        return {"rows": self.rows}
+
+    def restore(self, state: dict) -> None:
+        self.rows.extend(state["rows"])

@@ -110,7 +110,6 @@ class RKC:
         self.stages = s = int(stages)
         self.mu, self.nu, self.mu_t, self.gamma_t, self.c, self.weights, self.beta = (
             self.coefficients(s))
-        self.stage_count = s
         self.y0 = np.zeros(n_owned)
         self.f0 = np.zeros(n_owned)
         self.f = np.zeros(n_owned)
@@ -209,3 +208,7 @@ def make_integrator(name: str, n_owned: int, n_local: int, stages: int = 0):
     if key == "rkc":
         return RKC(n_owned, n_local, stages)
     raise ValueError(f"unknown integrator {name!r}; choose one of {', '.join(INTEGRATORS)}")
+
+FIXED_STAGES = {name: cls.stages for name, cls in INTEGRATORS.items()
+                if isinstance(getattr(cls, "stages", None), int)}
+"""Rate evaluations a step of each integrator with a fixed stage count (RKC's varies)."""

@@ -45,6 +45,7 @@ WALL = np.int8(1)
 SURFACE = np.int8(2)
 REMOVED = np.int8(3)
 NAMES = {0: "interior", 1: "wall", 2: "surface", 3: "removed"}
+"""Label value -> name (the keys of the run summary's label counts)."""
 
 CANDIDATE_RULES = ("nearest", "support")
 
@@ -229,6 +230,33 @@ def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, out):
             out[m, 1] = 0.0
             out[m, 2] = 0.0
         out[m, 3] = norm
+
+
+class VoidNormals:
+    """Outward normals from the void's colour function (:func:`void_normals`) on a
+    lattice: the label grid, the support offsets and the kernel, wired once.
+
+    ``ijk``: lattice indices of every particle whose label is known (a rank's owned and
+    ghost particles, or all the particles of a snapshot, removed ones included); calls
+    give the labels of those particles and the rows (indices into ``ijk``) to evaluate.
+    """
+
+    def __init__(self, lattice, ijk, h, kernel_name):
+        self.ijk = np.ascontiguousarray(np.asarray(ijk).astype(np.int32))
+        self.grid = LabelGrid(self.ijk)
+        self.offsets = lattice_offsets(kernels.SUPPORT_FACTOR * h / lattice.dx)
+        self.counts = np.array(lattice.counts, dtype=np.int64)
+        self.dx = lattice.dx
+        self.h = h
+        self.kernel = kernels.kernel_id(kernel_name)
+
+    def __call__(self, label, rows) -> np.ndarray:
+        """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
+        out = np.zeros((len(rows), 4))
+        void_normals(self.ijk, np.asarray(rows, dtype=np.int64), self.grid.update(label),
+                     self.grid.origin, self.counts, self.offsets, self.dx, self.h,
+                     self.kernel, out)
+        return out
 
 
 @njit(cache=True)

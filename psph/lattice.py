@@ -178,3 +178,10 @@ def hash_uniform(gid, seed: int) -> np.ndarray:
     """One uniform number in [-1, 1) per global id, a pure function of ``(seed, gid)``
     (the same on any rank layout)."""
     return _hash_offsets(np.ascontiguousarray(gid, dtype=np.int64), np.uint64(seed), 1.0)[:, 0]
+
+
+def centre_row(ijk, counts):
+    """Local index of the particle at the lattice centre ``counts // 2`` among the lattice
+    indices ``ijk`` of a rank's particles, or None if this rank does not hold it."""
+    hit = np.flatnonzero((np.asarray(ijk) == np.asarray(counts) // 2).all(axis=1))
+    return int(hit[0]) if hit.size else None

@@ -27,11 +27,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
-
+from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
+                      product,
+                      match_template, row_slots, scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
-from psph.schemes import CORRECTED, assemble_weights, pse, scheme_name
-from psph.schemes.stability import blend_for
+from psph.schemes import CORRECTED, scheme_name
+from psph.schemes import pse
+from psph.schemes.assemble import assemble_weights
 
 DEFAULT_COND_LIMIT = 1e8
 """Largest accepted 1-norm condition number of a correction matrix."""
@@ -87,10 +89,6 @@ class LaplacianOperator:
         """``(slots, rows)``: the used positions in ``col``/``val`` and their rows."""
         return concatenated_ranges(self.ptr[:-1], self.end)
 
-    @property
-    def fallback_rows(self) -> np.ndarray:
-        return np.flatnonzero(self.fallback)
-
     def row(self, i: int):
         """``(columns, weights)`` of row ``i``."""
         return self.col[self.ptr[i] : self.end[i]], self.val[self.ptr[i] : self.end[i]]
@@ -113,7 +111,7 @@ class LaplacianOperator:
 
         ``field`` holds owned then ghost values (the ghosts must be current).
         """
-        _apply(self.ptr, self.end, self.col.view(np.uint32), self.val, self.regular,
+        product(self.ptr, self.end, self.col.view(np.uint32), self.val, self.regular,
                self.template, field, out, scale)
         return out
 
@@ -131,7 +129,7 @@ class LaplacianOperator:
         t = np.array(weights, dtype=np.float64, copy=True)  # never a view of self.val
         self.regular = np.zeros(self.n_rows, dtype=np.bool_)
         if t.size:
-            _match_template(self.ptr, self.end, self.val, t,
+            match_template(self.ptr, self.end, self.val, t,
                             tolerance * float(np.max(np.abs(t))), self.regular)
         self.template = t
         return int(np.count_nonzero(self.regular))
@@ -146,7 +144,7 @@ class LaplacianOperator:
         """
         if rows is None:
             rows = np.arange(self.n_rows)
-        return float(_gershgorin(self.ptr, self.end, self.val, np.asarray(rows, np.int64)))
+        return float(gershgorin(self.ptr, self.end, self.val, np.asarray(rows, np.int64)))
 
     def rebuild_rows(self, rows, positions, volume, alive, surface):
         """Drop dead columns from ``rows`` and re-assemble them over the live ones.
@@ -166,11 +164,11 @@ class LaplacianOperator:
         self.cond[rows[~alive[rows]]] = np.nan
         self.fallback[rows] = False
         self.blend_fallback[rows] = False
-        _compact_rows(self.ptr, self.end, self.col, live_rows, alive)
-        sub_ptr, sub_col = _gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
+        compact_rows(self.ptr, self.end, self.col, live_rows, alive)
+        sub_ptr, sub_col = gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
         w = np.zeros(sub_col.shape[0])
         self._assemble(positions, volume, sub_ptr, sub_col, live_rows, w)
-        _scatter_rows(sub_ptr, w, self.ptr, self.val, live_rows)
+        scatter_rows(sub_ptr, w, self.ptr, self.val, live_rows)
 
     def _assemble(self, positions, volume, ptr, col, rows, w):
         """Weights of ``rows`` (by their surface flag) into ``w``, aligned with ``col``."""
@@ -252,8 +250,7 @@ def assemble_operator(
     surface_rows=None,
     surface_scheme=FALLBACK_SCHEME,
     mirror=None,
-    stabilise=False,
-    cloud="lattice",
+    blend=None,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -275,13 +272,13 @@ def assemble_operator(
     mirror:
         ``(lo, hi)`` of a box whose faces reflect for the BSH and PSE rows (insulated
         faces by mirror images; needs cell volumes), or None.
-    stabilise, cloud:
-        Blend a stable scheme into the interior rows of a scheme that has growing modes
-        on this kind of ``cloud`` (:func:`psph.schemes.stability.blend_for`): PSE on a
-        ``"lattice"``, FMFS on a ``"jittered"`` cloud; no blend for the other schemes.
+    blend:
+        ``(partner scheme, theta)``: the interior rows get ``(1 - theta)`` of their scheme's
+        weights plus ``theta`` of the partner's, or None (no blend). The set-up decides it
+        (:func:`psph.schemes.stability.blend_for` removes growing modes).
     """
     scheme = scheme_name(scheme)
-    kid = kernel_id(kernel)
+    kernel_id(kernel)  # an unknown kernel name raises here, before anything is allocated
     radius = SUPPORT_FACTOR * h
     if abs(neighbors.radius - radius) > 1e-12 * radius:
         raise ValueError(f"neighbour radius {neighbors.radius} does not match 2h = {radius}")
@@ -291,18 +288,18 @@ def assemble_operator(
     if surface_rows is None:
         surface_rows = np.zeros(n_rows, dtype=np.bool_)
     surface_scheme = scheme_name(surface_scheme)
-    partner, theta = (blend_for(scheme, kernel, float(h) / float(dx), cloud) if stabilise
-                      else (FALLBACK_SCHEME, 0.0))
+    partner, theta = (FALLBACK_SCHEME, 0.0) if blend is None else blend
+    partner = scheme_name(partner)
     rows = np.flatnonzero(active_rows).astype(np.int64)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
-    ptr, col = _compact(neighbors.ptr, neighbors.col, active_rows)
+    ptr, col = compact(neighbors.ptr, neighbors.col, active_rows)
     op = LaplacianOperator(
         ptr=ptr, end=ptr[1:].copy(), col=col, val=np.zeros(col.shape[0]), scheme=scheme,
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
         fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
         surface_scheme=surface_scheme, cond_limit=float(cond_limit), mirror=mirror,
-        blend=theta, blend_scheme=partner,
+        blend=float(theta), blend_scheme=partner,
     )
     op._assemble(positions, volume, ptr, col, rows, op.val)
     return op
@@ -325,151 +322,7 @@ def _blend(op, positions, volume, ptr, col, rows, w, kid, pse_scale):
                              pse_scale, w_partner, cond, op.mirror)
             op.blend_fallback[bad] = True
     used = np.zeros(w.shape[0], dtype=np.bool_)
-    used[_slots(ptr, rows)] = True
+    used[row_slots(ptr, rows)] = True
     w[used] = (1.0 - theta) * w[used] + theta * w_partner[used]
 
 
-def concatenated_ranges(starts, stops):
-    """``concatenate([arange(a, b) for a, b in zip(starts, stops)])``, vectorised, with
-    the index of the range each element came from: ``(values, owner)``."""
-    lengths = np.asarray(stops) - np.asarray(starts)
-    first = np.cumsum(lengths) - lengths
-    values = np.repeat(np.asarray(starts) - first, lengths) + np.arange(int(lengths.sum()))
-    return values, np.repeat(np.arange(lengths.shape[0]), lengths)
-
-
-def _slots(ptr, rows):
-    return concatenated_ranges(ptr[rows], ptr[rows + 1])[0]
-
-
-def _compact(ptr, col, active_rows):
-    if active_rows.all():  # copies: rows shrink in place later, the caller's list must not
-        return ptr.copy(), col.copy()
-    lengths = np.diff(ptr) * active_rows
-    new_ptr = np.zeros_like(ptr)
-    np.cumsum(lengths, out=new_ptr[1:])
-    keep = np.repeat(active_rows, np.diff(ptr))
-    return new_ptr, np.ascontiguousarray(col[keep])
-
-
-@njit(cache=True)
-def _compact_rows(ptr, end, col, rows, alive):
-    """Move the live columns of each row to its front (order kept) and shorten it."""
-    for n in range(rows.shape[0]):
-        i = rows[n]
-        k = ptr[i]
-        for m in range(ptr[i], end[i]):
-            j = col[m]
-            if alive[j]:
-                col[k] = j
-                k += 1
-        end[i] = k
-
-
-def _gather_rows(ptr, end, col, rows, n_rows):
-    """A CSR over all ``n_rows`` in which only ``rows`` are non-empty (for re-assembly)."""
-    lengths = np.zeros(n_rows, dtype=np.int64)
-    lengths[rows] = end[rows] - ptr[rows]
-    sub_ptr = np.zeros(n_rows + 1, dtype=np.int64)
-    np.cumsum(lengths, out=sub_ptr[1:])
-    sub_col = np.empty(int(sub_ptr[-1]), dtype=col.dtype)
-    _copy_rows(ptr, col, sub_ptr, sub_col, rows)
-    return sub_ptr, sub_col
-
-
-@njit(cache=True)
-def _copy_rows(ptr, col, sub_ptr, sub_col, rows):
-    for n in range(rows.shape[0]):
-        i = rows[n]
-        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
-            sub_col[sub_ptr[i] + k] = col[ptr[i] + k]
-
-
-@njit(cache=True)
-def _scatter_rows(sub_ptr, sub_val, ptr, val, rows):
-    for n in range(rows.shape[0]):
-        i = rows[n]
-        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
-            val[ptr[i] + k] = sub_val[sub_ptr[i] + k]
-
-
-@njit(cache=True)
-def _gershgorin(ptr, end, val, rows):
-    bound = 0.0
-    for n in range(rows.shape[0]):
-        i = rows[n]
-        s = 0.0
-        a = 0.0
-        for k in range(ptr[i], end[i]):
-            s += val[k]
-            a += abs(val[k])
-        bound = max(bound, abs(s) + a)
-    return bound
-
-
-@njit(cache=True)
-def _match_template(ptr, end, val, t, tolerance, regular):
-    m = t.shape[0]
-    for i in range(ptr.shape[0] - 1):
-        if end[i] - ptr[i] != m:
-            continue
-        k0 = ptr[i]
-        ok = True
-        for k in range(m):
-            if not abs(val[k0 + k] - t[k]) <= tolerance:
-                ok = False
-                break
-        if ok:
-            regular[i] = True
-            for k in range(m):
-                val[k0 + k] = t[k]
-
-
-@njit(cache=True)
-def _apply(ptr, end, col, val, regular, t, x, out, scale):
-    # Unsigned indices (col is viewed as uint32) spare every load a negative-index
-    # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
-    # sums break the add chain; their order depends only on the row's column order
-    # (global-id order), so results stay independent of the rank count. A regular row
-    # reads its weights from the template t (in cache) instead of val: the same values
-    # (use_template made them equal) into the same partial sums, so the same bits. The two
-    # loops stay separate: one loop over a weight array chosen per row was 5 to 10%
-    # slower (203k FMFS with template rows: 12.6 against 11.6 ms on 1 rank, 6.65 against
-    # 6.32 ms on 2).
-    one = np.uint64(1)
-    two = np.uint64(2)
-    three = np.uint64(3)
-    four = np.uint64(4)
-    zero = np.uint64(0)
-    for i in range(ptr.shape[0] - 1):
-        xi = x[i]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        s3 = 0.0
-        k = np.uint64(ptr[i])
-        stop = np.uint64(end[i])
-        if regular[i]:
-            m = zero
-            while k + four <= stop:
-                s0 += t[m] * (x[col[k]] - xi)
-                s1 += t[m + one] * (x[col[k + one]] - xi)
-                s2 += t[m + two] * (x[col[k + two]] - xi)
-                s3 += t[m + three] * (x[col[k + three]] - xi)
-                k += four
-                m += four
-            while k < stop:
-                s0 += t[m] * (x[col[k]] - xi)
-                k += one
-                m += one
-        else:
-            while k + four <= stop:
-                s0 += val[k] * (x[col[k]] - xi)
-                s1 += val[k + one] * (x[col[k + one]] - xi)
-                s2 += val[k + two] * (x[col[k + two]] - xi)
-                s3 += val[k + three] * (x[col[k + three]] - xi)
-                k += four
-            while k < stop:
-                s0 += val[k] * (x[col[k]] - xi)
-                k += one
-        out[i] = scale * ((s0 + s1) + (s2 + s3))

@@ -30,6 +30,3 @@ class Particles:
     def n_ghost(self) -> int:
         return self.n_local - self.n_owned
 
-    @property
-    def owned(self) -> slice:
-        return slice(0, self.n_owned)

@@ -2,61 +2,47 @@
 
 A scene gives ``schema_version``, names its ``case`` and gives the case's parameters
 in sections. Every key is checked: unknown keys are errors (with a suggestion for a
-misspelt one), values must have the right type, required values must be present, and
-each section's constructor checks ranges and legal choices. Command-line overrides use
-the same dotted form, ``section.key=value`` or ``effects.laser.power=50``.
+misspelt one), values must have the right type and be finite, required values must be
+present, and each section's constructor checks ranges and legal choices. Command-line
+overrides use the same dotted form, ``section.key=value`` or ``effects.laser.power=50``.
 
-Schema version 1 knows two cases:
-
-- ``gaussian_pulse``: the 3D Gaussian heat pulse (``run/gaussian_pulse.toml``);
-- ``sheet``: a heated sheet with the effects the scene names, the seed's laser
-  drilling model among them (``run/laser_27k.toml``; the schema is documented in
-  ``docs/scenes.md``).
+The cases, their sections and the ``[effects.*]`` tables all come from registries
+(:mod:`psph.config`, :mod:`psph.effects.base`); this module knows none of them by name.
+The built-in scenes are package data (``psph/scenes/*.toml``); ``docs/scenes.md``
+documents the schema.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
+import math
 import tomllib
+import typing
 from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 
-from psph.cases import sheet
-from psph.cases.gaussian_pulse import GaussianPulse
+from psph import config as _config
+from psph.config.effects import Effects
+from psph.effects.base import registry as effect_registry
+from psph.errors import SceneError
 
 SCHEMA_VERSION = 1
 
-# flat cases: case name -> (configuration class, {section: [keys]})
-FLAT_CASES = {
-    "gaussian_pulse": (
-        GaussianPulse,
-        {
-            "lattice": ["dx", "arrangement", "seed", "half_width"],
-            "numerics": ["scheme", "kernel", "h_over_dx", "integrator", "chi", "cond_limit",
-                         "boundary_rows", "stabilise", "stability_estimate",
-                         "accept_unstable", "auto_chi", "rkc_stages"],
-            "time": ["t0", "tf"],
-            "material": ["alpha"],
-            "parallel": ["slab_axis"],
-        },
-    ),
-}
-CASES = (*FLAT_CASES, "sheet")
-
-SCENE_DIR = Path(__file__).resolve().parent.parent / "run"
-
-
-class SceneError(ValueError):
-    """A scene that cannot be run; the message names the key, the value and the choices."""
+SCENE_DIR = Path(__file__).resolve().parent / "scenes"
 
 
 def builtin_scenes() -> dict[str, Path]:
-    """Built-in scene names and their files (the TOML files under ``run/``)."""
+    """Built-in scene names and their files (the TOML files shipped in ``psph/scenes``)."""
     return {p.stem: p for p in sorted(SCENE_DIR.glob("*.toml"))}
 
 
 def resolve(name_or_path: str) -> Path:
+    """The file of a scene given as a path or a built-in name."""
     path = Path(name_or_path)
+    if path.is_dir():
+        raise SceneError(f"{name_or_path!r} is a directory, not a scene file; give a TOML "
+                         f"file or a built-in scene: {', '.join(builtin_scenes())}")
     if path.is_file():
         return path
     scenes = builtin_scenes()
@@ -82,118 +68,130 @@ class Scene:
         return Path(self.source).stem
 
 
-def _read(path) -> dict:
+def read(path) -> dict:
+    """The TOML table of a scene file."""
     try:
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            data = tomllib.load(f)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot be read: {exc.strerror}") from None
+    if not data:
+        raise SceneError(f"{path}: the scene is empty; a scene needs schema_version = "
+                         f"{SCHEMA_VERSION}, a case ({', '.join(_config.cases())}) and its "
+                         f"sections")
+    return data
 
 
 def case_of(name_or_path: str):
-    """The ``case`` a scene file names (None if it names none), without validating it."""
-    return _read(resolve(name_or_path)).get("case")
+    """The configuration class of the case a scene file names (None if it names no
+    known case), without validating the rest."""
+    case = read(resolve(name_or_path)).get("case")
+    return _config.cases().get(case) if isinstance(case, str) else None
 
 
 def load(name_or_path: str, overrides=()) -> Scene:
     """Read a scene, apply ``section.key=value`` overrides, return the :class:`Scene`."""
     path = resolve(name_or_path)
-    data = _read(path)
+    data = read(path)
     for item in overrides:
-        _apply_override(data, item)
+        apply_override(data, item)
     return parse(data, source=str(path))
 
 
 def parse(data: dict, source: str = "<scene>") -> Scene:
+    """Validate a scene's TOML table (schema version, case, sections)."""
     data = dict(data)
+    cases = _config.cases()
     if "schema_version" not in data:
         raise SceneError(f"{source}: missing required key schema_version (use {SCHEMA_VERSION})")
     version = data.pop("schema_version")
-    if version != SCHEMA_VERSION:
-        raise SceneError(f"{source}: schema_version = {version!r} is not supported; use {SCHEMA_VERSION}")
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise SceneError(f"{source}: schema_version = {version!r} is not supported; use "
+                         f"{SCHEMA_VERSION}")
     if "case" not in data:
-        raise SceneError(f"{source}: missing required key case; choose one of {', '.join(CASES)}")
+        raise SceneError(f"{source}: missing required key case; choose one of "
+                         f"{', '.join(cases)}")
     case = data.pop("case")
-    if case not in CASES:
+    if not isinstance(case, str) or case not in cases:
         raise SceneError(
-            f"{source}: case = {case!r} is not a known case{_suggest(case, CASES)}; "
-            f"choose one of {', '.join(CASES)}"
+            f"{source}: case = {case!r} is not a known case{_suggest(case, cases)}; "
+            f"choose one of {', '.join(cases)}"
         )
     try:
-        if case in FLAT_CASES:
-            config = _parse_flat(case, data, source)
-        else:
-            config = _parse_sheet(data, source)
-    except ValueError as exc:
-        if isinstance(exc, SceneError):
-            raise
+        config = _build(cases[case], data, source)
+    except SceneError:
+        raise
+    except (ValueError, TypeError, OverflowError) as exc:
         raise SceneError(f"{source}: {exc}") from None
     return Scene(case, config, source)
 
 
-def sheet_from_dict(sections: dict, source: str = "<checkpoint>") -> Scene:
-    """A sheet scene from its plain-data form (``dataclasses.asdict`` of the config, as
-    checkpoints store it), validated like a scene file."""
-    data = {k: dict(v) for k, v in sections.items() if k != "effects"}
-    data["effects"] = {k: v for k, v in sections.get("effects", {}).items() if v is not None}
-    return parse({"schema_version": SCHEMA_VERSION, "case": "sheet", **data}, source=source)
+def to_data(config) -> dict:
+    """A configuration as the plain data of a scene file (``schema_version``, ``case``,
+    sections -> tables), for ``scene.json`` and checkpoints; :func:`from_data` reads it
+    back."""
+    out = {"schema_version": SCHEMA_VERSION, "case": type(config).case}
+    for f in fields(config):
+        value = getattr(config, f.name)
+        if isinstance(value, Effects):
+            out[f.name] = {k: dataclasses.asdict(v) for k, v in value.named().items()}
+        else:
+            out[f.name] = dataclasses.asdict(value)
+    return out
 
 
-def _parse_flat(case, data, source):
-    cls, sections = FLAT_CASES[case]
-    types = {f.name: f.type for f in fields(cls)}
-    kwargs = {}
-    for section, table in data.items():
-        if section not in sections:
-            raise SceneError(
-                f"{source}: unknown section [{section}]{_suggest(section, sections)}; "
-                f"sections of case {case!r}: {', '.join(sections)}"
-            )
-        _require_table(source, section, table)
-        for key, value in table.items():
-            if key not in sections[section]:
-                raise SceneError(
-                    f"{source}: unknown key {section}.{key}{_suggest(key, sections[section])}; "
-                    f"keys of [{section}]: {', '.join(sections[section])}"
-                )
-            kwargs[key] = _typed(f"{section}.{key}", value, types[key])
-    return cls(**kwargs)
+def from_data(data: dict, source: str = "<data>") -> Scene:
+    """A scene from :func:`to_data`'s form, validated like a scene file."""
+    return parse(data, source=source)
 
 
-def _parse_sheet(data, source):
-    from psph import effects
-
-    effect_classes = effects.parameter_classes()
-    legal = [*sheet.SECTIONS, "effects"]
+def _build(cls, data, source):
+    """The case configuration ``cls`` from its sections' tables."""
+    types = typing.get_type_hints(cls)
+    specs = {f.name: f for f in fields(cls)}
     parts = {}
     for section, table in data.items():
-        if section not in legal:
+        if section not in specs:
+            kind = "section" if isinstance(table, dict) else "key"
+            name = f"[{section}]" if kind == "section" else section
             raise SceneError(
-                f"{source}: unknown section [{section}]{_suggest(section, legal)}; "
-                f"sections of case 'sheet': {', '.join(legal)}"
+                f"{source}: unknown {kind} {name}{_suggest(section, specs)}; "
+                f"sections of case {cls.case!r}: {', '.join(specs)}"
             )
         _require_table(source, section, table)
-        if section == "effects":
-            chosen = {}
-            for name, params in table.items():
-                if name not in effect_classes:
-                    raise SceneError(
-                        f"{source}: unknown effect [effects.{name}]{_suggest(name, effect_classes)}; "
-                        f"effects: {', '.join(effect_classes)}"
-                    )
-                _require_table(source, f"effects.{name}", params)
-                chosen[name] = _section(source, f"effects.{name}", effect_classes[name], params)
-            parts["effects"] = sheet.Effects(**chosen)
+        if types[section] is Effects:
+            parts[section] = _effects(source, table)
         else:
-            parts[section] = _section(source, section, sheet.SECTIONS[section], table)
-    if "domain" not in parts:
-        raise SceneError(f"{source}: missing required section [domain] (it needs at least dx)")
-    return sheet.Sheet(**parts)
+            parts[section] = _section(source, section, types[section], table)
+    for name, f in specs.items():
+        if name not in parts and f.default is MISSING and f.default_factory is MISSING:
+            required = [g.name for g in fields(types[name])
+                        if g.default is MISSING and g.default_factory is MISSING]
+            raise SceneError(f"{source}: missing required section [{name}] (it needs at "
+                             f"least {', '.join(required)})")
+    return cls(**parts)
+
+
+def _effects(source, table) -> Effects:
+    known = effect_registry()
+    chosen = {}
+    for name, params in table.items():
+        if name not in known:
+            raise SceneError(
+                f"{source}: unknown effect [effects.{name}]{_suggest(name, known)}; "
+                f"effects: {', '.join(known)}"
+            )
+        _require_table(source, f"effects.{name}", params)
+        chosen[name] = _section(source, f"effects.{name}", known[name].Params, params)
+    return Effects(**chosen)
 
 
 def _section(source, section, cls, table):
     """Build the frozen dataclass ``cls`` of ``[section]`` from its TOML table."""
     known = {f.name: f for f in fields(cls)}
+    types = typing.get_type_hints(cls)
     for key in table:
         if key not in known:
             raise SceneError(
@@ -202,10 +200,13 @@ def _section(source, section, cls, table):
             )
     for name, f in known.items():
         if f.default is MISSING and f.default_factory is MISSING and name not in table:
-            raise SceneError(f"{source}: missing required key {section}.{name} (a {f.type})")
-    kwargs = {key: _typed(f"{section}.{key}", value, known[key].type)
-              for key, value in table.items()}
-    return cls(**kwargs)
+            raise SceneError(f"{source}: missing required key {section}.{name} (a "
+                             f"{types[name].__name__})")
+    kwargs = {key: _typed(f"{section}.{key}", value, types[key]) for key, value in table.items()}
+    try:
+        return cls(**kwargs)
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise SceneError(f"{source}: {exc}") from None
 
 
 def _require_table(source, section, table):
@@ -213,34 +214,43 @@ def _require_table(source, section, table):
         raise SceneError(f"{source}: {section} must be a table ([{section}]), got {table!r}")
 
 
-def _typed(name, value, annotation):
-    kind = {"float": float, "int": int, "str": str, "bool": bool}[str(annotation)]
+def _typed(name, value, kind):
+    if kind not in (float, int, str, bool):
+        raise SceneError(f"{name}: unsupported type {kind!r} in the schema")
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
+        value = float(value)
     if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
         raise SceneError(
             f"{name} = {value!r} must be of type {kind.__name__}, not {type(value).__name__}"
         )
+    if kind is float and not math.isfinite(value):
+        raise SceneError(f"{name} = {value!r} must be a finite number")
     return value
 
 
-def _apply_override(data: dict, item: str):
-    if "=" not in item or "." not in item.split("=", 1)[0]:
+def apply_override(data: dict, item: str):
+    """Apply one ``section.key=value`` override to a scene's TOML table (in place)."""
+    if not isinstance(item, str) or "=" not in item:
         raise SceneError(f"override {item!r} must look like section.key=value")
     dotted, text = item.split("=", 1)
-    *path, key = dotted.strip().split(".")
+    path = dotted.strip().split(".")
+    if len(path) < 2 or not all(part.strip() for part in path):
+        raise SceneError(f"override {item!r} must look like section.key=value (every part "
+                         f"of {dotted.strip()!r} named)")
+    *path, key = (part.strip() for part in path)
     try:
         value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
-        value = text  # a bare word: take it as a string
+        value = text.strip()  # a bare word: take it as a string
     table = data
-    for part in path:
+    for depth, part in enumerate(path):
         table = table.setdefault(part, {})
         if not isinstance(table, dict):
-            raise SceneError(f"override {item!r}: {part} is not a table")
+            raise SceneError(f"override {item!r}: {'.'.join(path[: depth + 1])} is a value, "
+                             f"not a table")
     table[key] = value
 
 
 def _suggest(word, choices) -> str:
-    match = difflib.get_close_matches(str(word), list(choices), n=1)
+    match = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
     return f" (did you mean {match[0]!r}?)" if match else ""

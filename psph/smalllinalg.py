@@ -11,10 +11,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-SINGULAR = np.inf
-"""Condition number reported for a matrix with a vanishing pivot."""
-
-
 @njit(cache=True)
 def invert(a, out, work):
     """Invert the square matrix ``a`` into ``out``; return its 1-norm condition number.

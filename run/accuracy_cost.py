@@ -47,6 +47,9 @@ import sys
 import tempfile
 import time
 
+from psph.integrate import FIXED_STAGES
+from psph.schemes import SCHEMES  # import psph starts no MPI: the driver may import it
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"
 FIGURES = ROOT / "docs" / "figures"
@@ -55,7 +58,6 @@ QUICK = "--quick" in sys.argv  # a smoke test: small grids, everything into out/
 if QUICK:
     RESULTS = FIGURES = ROOT / "out" / "accuracy_quick"
     PAGE = RESULTS / "accuracy-vs-cost.md"
-SCHEMES = ("BSH", "PSE", "RKPM", "CSPM", "ICSPM", "FMFS")
 KERNELS = ("cubic_spline", "wendland_quintic")
 H_OVER_DX = (1.0, 1.25, 1.5)
 DXS = (1.0, 0.5, 0.25)
@@ -103,7 +105,7 @@ def jit_part(scheme):
 
     imported = time.perf_counter() - t
     comm = world()
-    cfg = GaussianPulse(scheme=scheme, dx=1.0)
+    cfg = GaussianPulse.of(scheme=scheme, dx=1.0)
     times = []
     for _ in range(2):
         t = time.perf_counter()
@@ -129,18 +131,19 @@ def _pulse_row(r):
 def pulse_part():
     import numpy as np
 
-    from psph.cases.gaussian_pulse import GaussianPulse, UnstableStep, run
+    from psph.cases.gaussian_pulse import GaussianPulse, run
+    from psph.errors import UnstableStep
     from psph.parallel import world
 
     comm = world()
     for s in SCHEMES:  # warm the JIT: no point's time includes compilation
-        run(GaussianPulse(scheme=s, dx=1.0), comm)
+        run(GaussianPulse.of(scheme=s, dx=1.0), comm)
     rows = []
     configs = [(s, k, h, dx, a, i, c) for s in SCHEMES for k in KERNELS for h in H_OVER_DX
                for a in ARRANGEMENTS for dx in DXS for i, c in GRID_STEPS]
     start = time.perf_counter()
     for n, (s, k, h, dx, a, i, c) in enumerate(configs, 1):
-        r = run(GaussianPulse(scheme=s, kernel=k, h_over_dx=h, dx=dx, arrangement=a,
+        r = run(GaussianPulse.of(scheme=s, kernel=k, h_over_dx=h, dx=dx, arrangement=a,
                               integrator=i, chi=c, auto_chi=True), comm)
         rows.append(_pulse_row(r))
         _progress(comm, n, len(configs), start, f"pulse {s} {k} h={h} {a} dx={dx} {i}")
@@ -148,7 +151,7 @@ def pulse_part():
 
     sweep = []
     for s, k, h, a in PULSE_SWEEP_CASES:
-        base = GaussianPulse(scheme=s, kernel=k, h_over_dx=h, arrangement=a, dx=SWEEP_DX)
+        base = GaussianPulse.of(scheme=s, kernel=k, h_over_dx=h, arrangement=a, dx=SWEEP_DX)
         ref = run(_replace(base, integrator="rk4", chi=0.01), comm, keep_field=True)
         for integrator, chis in PULSE_SWEEP.items():
             for chi in chis:
@@ -160,7 +163,7 @@ def pulse_part():
                 # same layout on the same rank; over the updated particles
                 d = (r["temperature"] - ref["temperature"])[~r["on_face"]]
                 err = math.sqrt(comm.sum(float(np.dot(d, d))) / r["updated"])
-                stages = r["stability"]["stages"] or {"euler": 1, "rk4": 4}[integrator]
+                stages = r["stability"]["stages"] or FIXED_STAGES[integrator]
                 sweep.append({"scheme": s, "kernel": k, "h_over_dx": h, "arrangement": a,
                               "dx": SWEEP_DX, "integrator": integrator, "chi": chi,
                               "stages": stages, "steps": r["steps"], "L2": r["L2"],
@@ -171,14 +174,12 @@ def pulse_part():
 
 
 def _replace(cfg, **kw):
-    from dataclasses import replace
-
-    return replace(cfg, **kw)
+    return cfg.with_values(**kw)
 
 
 def laser_part():
     import psph
-    from psph.cases.sheet import SetupError
+    from psph.errors import SetupError
     from psph.parallel import world
 
     comm = world()

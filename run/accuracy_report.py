@@ -1,5 +1,5 @@
 """The accuracy-vs-cost page, its tables and Pareto plots, from the CSVs that
-``run/accuracy_cost.py`` writes (no psph import, no MPI)."""
+``run/accuracy_cost.py`` writes (psph's constants only: no MPI)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from collections import defaultdict
 
 from results_io import read_csv as _read  # run/, this module's own folder
 
-SCHEMES = ("BSH", "PSE", "RKPM", "CSPM", "ICSPM", "FMFS")
+from psph.integrate import FIXED_STAGES
+from psph.schemes import SCHEMES
+
 COLOURS = dict(zip(SCHEMES, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
                              "tab:brown")))
 MARKERS = {"euler": "o", "rk4": "s", "rkc": "^"}
@@ -21,7 +23,7 @@ PULSE_TARGETS = (3e-3, 1e-3, 5e-4, 3e-4, 2e-4, 1e-4)
 LASER_TARGETS = (5.0, 2.0, 1.0, 0.5)
 LASER_DX_UM = {"27k": 5.0, "203k": 2.5, "672k": 5.0 / 3.0}
 FRONT_REMOVED = 0.5  # percentage points: the removal front's tolerance in the summary
-STAGES = {"euler": 1, "rk4": 4}
+STAGES = FIXED_STAGES
 
 
 def pareto(points, x, y):

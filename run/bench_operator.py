@@ -25,9 +25,8 @@ import numpy as np
 from numba import njit
 
 from psph.kernels import SUPPORT_FACTOR
-from psph.lattice import Lattice
+from psph.lattice import Lattice, centre_row
 from psph.neighbors import build_neighbor_list
-from psph.cases.sheet import centre_row
 from psph.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice, world
 

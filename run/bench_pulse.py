@@ -35,7 +35,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "r.json"
         cmd = ["mpirun", "-n", str(args.ranks), sys.executable, "-m", "psph",
-               "run/gaussian_pulse.toml", "--json", str(out), *args.args]
+               "gaussian_pulse", "--json", str(out), *args.args]
         subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)  # warm the cache
         for _ in range(args.repeats):
             t = time.perf_counter()

@@ -46,7 +46,7 @@ def sweep(comm, schemes, progress):
             for h in H_OVER_DX:
                 for arrangement in ARRANGEMENTS:
                     for dx in DXS:
-                        r = run(GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h,
+                        r = run(GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h,
                                               arrangement=arrangement, dx=dx, auto_chi=True),
                                 comm)
                         r["chi"] = r["stability"]["chi"]
@@ -184,7 +184,7 @@ def main():
     schemes = [s.strip().upper() for s in args.schemes.split(",")]
     # warm the JIT once so that no point's time includes compilation
     for s in schemes:
-        run(GaussianPulse(scheme=s, dx=1.0), comm)
+        run(GaussianPulse.of(scheme=s, dx=1.0), comm)
     rows = sweep(comm, schemes, not args.quiet)
     if not comm.is_root:
         return

@@ -6,7 +6,7 @@ without psph's treatments, and where the growing modes live.
 The Gaussian-pulse cloud (dx = 0.25 on [-a, a]^3, jittered by +-0.25 dx, the outer layer
 held fixed, so the rows next to it have one-sided supports), for every scheme, kernel
 and h/dx in {1, 1.25, 1.5}, assembled as the case assembles it
-(:func:`psph.cases.gaussian_pulse.setup`) twice: *raw* (``boundary_rows = "scheme"``,
+(:func:`psph.cases.gaussian_pulse.assemble`) twice: *raw* (``boundary_rows = "scheme"``,
 ``stabilise = false``) and *shipped* (the defaults: PSE on the one-sided rows of RKPM,
 CSPM and ICSPM; the FMFS blend on jittered clouds). For each operator, restricted to
 the updated rows (the fixed layer is a Dirichlet boundary), it prints the spectral
@@ -22,36 +22,28 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from scipy.sparse.linalg import ArpackNoConvergence, eigs
 
-from psph.cases import gaussian_pulse
-from psph.cases.gaussian_pulse import GaussianPulse
+from psph.config.pulse import GaussianPulse
 from psph.parallel import world
 from psph.schemes import SCHEMES
+from psph.studies.spectra import pulse_matrix, rightmost, spectral_radius
 
 SELF = world().split(world().rank)
 
 
 def analyse(scheme, kernel, h_over_dx, half_width, seed, treated):
-    cfg = GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
-                        half_width=half_width, seed=seed,
-                        boundary_rows="PSE" if treated else "scheme", stabilise=treated)
-    particles, _, op, _ = gaussian_pulse.setup(cfg, SELF)
-    keep = np.flatnonzero(~particles.on_face)
-    a = op.matrix()[keep][:, keep]
-    rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
-    try:
-        values, vectors = eigs(a, k=3, which="LR", tol=1e-8, maxiter=50000)
-    except ArpackNoConvergence as exc:
-        values, vectors = exc.eigenvalues, exc.eigenvectors
-    top = int(np.argmax(values.real))
+    cfg = GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
+                           half_width=half_width, seed=seed,
+                           boundary_rows="PSE" if treated else "scheme", stabilise=treated)
+    a, keep, particles, op = pulse_matrix(cfg, SELF)
+    rho = spectral_radius(a)
+    ratio, mode = rightmost(a, tol=1e-8, partial=True, vectors=True)
     where = None
-    if values.real[top] > 1e-8 * rho:
-        mode = np.abs(vectors[:, top])
-        biggest = keep[np.argsort(mode)[-10:]]
-        depth = (half_width - np.abs(particles.positions[biggest]).max(axis=1)) / cfg.dx
+    if ratio > 1e-8:
+        biggest = keep[np.argsort(np.abs(mode))[-10:]]
+        depth = (half_width - np.abs(particles.positions[biggest]).max(axis=1)) / cfg.lattice.dx
         where = float(np.median(depth))
-    return rho, float(values.real[top]) / rho, where, op
+    return rho, ratio, where, op
 
 
 def main():

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import pathlib
 import sys
 import time
@@ -30,6 +29,7 @@ import time
 import psph
 from psph.parallel import world
 from psph.schemes import SCHEMES
+from psph.studies.validity import validity
 from seed_tables import SEED  # run/, the script's own folder, is on sys.path
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -43,16 +43,6 @@ FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "particles", "ranks", "
           "valid", "relative_residual", "fallback_rows", "pse_blend", "time_setup",
           "time_loop", "time_total", "seed_removed_volume_pct", "seed_full_penetration",
           "seed_runtime"]
-
-
-def validity(s, material) -> bool:
-    """The issue's bar: finite, and every live particle within [T_inf - 1 K, T_m + the
-    largest one-step rise]."""
-    ex = s["extremes"]
-    finite = all(math.isfinite(v) for v in (ex["min_temperature"], ex["max_temperature"],
-                                            s["energy"]["relative_residual"]))
-    return bool(finite and ex["min_temperature"] >= material.initial_temperature - 1.0
-                and ex["max_temperature"] <= material.melting_temperature + ex["max_step_rise"])
 
 
 def run_one(comm, resolution, kernel, scheme, h):
@@ -76,7 +66,7 @@ def run_one(comm, resolution, kernel, scheme, h):
         "max_temperature": s["extremes"]["max_temperature"],
         "min_temperature": s["extremes"]["min_temperature"],
         "max_step_rise": s["extremes"]["max_step_rise"],
-        "valid": int(validity(s, scene.config.material)),
+        "valid": int(validity(s, scene.config)),
         "relative_residual": s["energy"]["relative_residual"],
         "fallback_rows": s["fallback_rows"], "pse_blend": s["pse_blend"],
         "time_setup": s["time"]["setup"], "time_loop": s["time"]["loop"], "time_total": total,

@@ -11,7 +11,7 @@
    {1, 1.25, 1.5} with RK4 (the benchmark's integrator; chi = 0.25, lowered to the
    stability limit where the operator needs it), and Euler for CSPM and ICSPM
    at h = 1.5 dx with the cubic spline; each checked against the bounds of
-   :mod:`psph.cases.boundedness`. For contrast, CSPM and ICSPM at h = 1.5 dx with the
+   :mod:`psph.studies.boundedness`. For contrast, CSPM and ICSPM at h = 1.5 dx with the
    cubic spline are also run *raw* (no boundary treatment, no blend).
 2. **The laser configurations the seed marks "-"**: the six at 203k particles run to
    450 us (three times the pulse, two thirds of it cooling) and the two at 27k to
@@ -38,11 +38,11 @@ import sys
 import time
 
 import psph
-from psph.cases.boundedness import ENERGY_RISE, LONG_TF, MAX_RISE, long_pulse, violations
+from psph.studies.boundedness import ENERGY_RISE, LONG_TF, MAX_RISE, long_pulse, violations
 from psph.cases.gaussian_pulse import GaussianPulse
 from psph.parallel import world
+from psph.studies.validity import validity
 from psph.schemes import SCHEMES
-from laser_study import validity  # run/, the script's own folder, is on sys.path
 from results_io import read_csv
 from seed_tables import SEED
 
@@ -65,12 +65,12 @@ def pulse_configs(dx):
     for kernel in KERNELS:
         for h in H_OVER_DX:
             for scheme in SCHEMES:
-                yield GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h, dx=dx,
+                yield GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h, dx=dx,
                                     integrator="rk4", auto_chi=True)
     for scheme in ("CSPM", "ICSPM"):
-        yield GaussianPulse(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
+        yield GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
                             integrator="euler", auto_chi=True)
-        yield GaussianPulse(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
+        yield GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
                             integrator="rk4", boundary_rows="scheme", stabilise=False)
 
 
@@ -94,7 +94,7 @@ def run_laser(comm, res, kernel, scheme, h):
     half = min(result["series"], key=lambda r: abs(r["time"] - 0.5 * LASER_ENDS[res]))
     r0, r1 = half["relative_residual"], s["energy"]["relative_residual"]
     growth = (r1 - r0) / abs(r0) if r0 else r1
-    valid = validity(s, scene.config.material) and abs(growth) <= RESIDUAL_GROWTH
+    valid = validity(s, scene.config) and abs(growth) <= RESIDUAL_GROWTH
     return {"resolution": res, "kernel": kernel, "scheme": scheme, "h_over_dx": h,
             "time_end": LASER_ENDS[res], "steps": s["steps"], "chi": s["stability"]["chi"],
             "removed_volume_pct": s["removed_volume_pct"],
@@ -121,12 +121,13 @@ def main():
         bad = violations(r)
         r["bounded"] = int(not bad)
         r["violations"] = "; ".join(bad)
-        histories[(cfg.scheme, cfg.kernel, cfg.h_over_dx, cfg.integrator, r["treated"])] = (
+        num = cfg.numerics
+        histories[(num.scheme, num.kernel, num.h_over_dx, num.integrator, r["treated"])] = (
             r.pop("history"))
         pulses.append(r)
         if comm.is_root:
-            print(f"[{n:2d}/{len(configs)}] pulse {cfg.scheme:5s} {cfg.kernel:16s} "
-                  f"h={cfg.h_over_dx:<4} {cfg.integrator:5s} treated={r['treated']!s:5s}: "
+            print(f"[{n:2d}/{len(configs)}] pulse {num.scheme:5s} {num.kernel:16s} "
+                  f"h={num.h_over_dx:<4} {num.integrator:5s} treated={r['treated']!s:5s}: "
                   f"{'bounded' if not bad else 'NOT bounded: ' + r['violations']}",
                   file=sys.stderr, flush=True)
     elapsed = {"pulse": time.perf_counter() - start} if configs else {}

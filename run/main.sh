@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set everything up (idempotent) and run the main job: the seed's laser-drilling case at
-# 27k particles (run/laser_27k.toml: FMFS, Wendland, h = 1.5 dx, 150 us pulse) on 2 ranks.
+# 27k particles (psph/scenes/laser_27k.toml: FMFS, Wendland, h = 1.5 dx, 150 us pulse) on 2 ranks.
 # Extra arguments go to psph, e.g. `bash run/main.sh laser_203k --scheme PSE`.
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

@@ -11,7 +11,7 @@ import json
 import sys
 
 import psph
-from psph.cases.compare import beam_on_cut, compare_with_one_rank
+from psph.studies.compare import beam_on_cut, compare_with_one_rank
 from psph.parallel import world
 
 

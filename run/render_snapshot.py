@@ -23,15 +23,14 @@ import numpy as np
 
 from psph import labels as lab
 from psph.io.hdf5 import read_snapshot
-from psph.kernels import SUPPORT_FACTOR, kernel_id
-from psph.scene import sheet_from_dict
+from psph.scene import from_data
 
 LABEL_COLOURS = {0: "#c0392b", 1: "#f5f5f5", 2: "#f39c12"}  # interior, wall, surface
 
 
 def load_run(out_dir):
     out_dir = Path(out_dir)
-    config = sheet_from_dict(json.loads((out_dir / "scene.json").read_text())).config
+    config = from_data(json.loads((out_dir / "scene.json").read_text())).config
     paths = sorted(glob.glob(str(out_dir / "fields" / "step_*.h5")))
     if not paths:
         raise SystemExit(f"no snapshots in {out_dir}/fields (set output.interval)")
@@ -48,21 +47,15 @@ def beam_plane(config, snap):
     return ijk[:, 1] == k, lattice, ijk
 
 
-def normal_z(config, snap, lattice, ijk, rows):
+def normal_z(config, snap, lattice, rows):
     """Void-normal n_z of ``rows`` from the snapshot's labels (removed = void)."""
-    counts = lattice.counts
-    all_gid = np.concatenate([snap["gid"], snap["removed_particles"]["gid"]])
-    all_label = np.concatenate([snap["label"], np.full(snap["removed_particles"]["gid"].size,
-                                                       lab.REMOVED, dtype=np.int8)])
-    all_ijk = lattice.indices(all_gid).astype(np.int32)
-    grid = lab.LabelGrid(all_ijk)
-    h = config.numerics.h_over_dx * lattice.dx
-    out = np.zeros((len(rows), 4))
-    lab.void_normals(np.ascontiguousarray(ijk.astype(np.int32)), np.asarray(rows, np.int64),
-                     grid.update(all_label), grid.origin, np.array(counts, dtype=np.int64),
-                     lab.lattice_offsets(SUPPORT_FACTOR * h / lattice.dx), lattice.dx, h,
-                     kernel_id(config.numerics.kernel), out)
-    return out[:, 2]
+    removed = snap["removed_particles"]["gid"]
+    all_gid = np.concatenate([snap["gid"], removed])
+    all_label = np.concatenate([snap["label"], np.full(removed.size, lab.REMOVED,
+                                                       dtype=np.int8)])
+    normals = lab.VoidNormals(lattice, lattice.indices(all_gid),
+                              config.numerics.h_over_dx * lattice.dx, config.numerics.kernel)
+    return normals(all_label, rows)[:, 2]  # the live particles come first
 
 
 def draw(ax, config, snap, colour, vmax=None):
@@ -81,7 +74,7 @@ def draw(ax, config, snap, colour, vmax=None):
     else:
         rows = np.flatnonzero(plane & lab.is_surface(snap["label"]))
         ax.scatter(x, z, c="#dddddd", s=size, marker="s")
-        nz = normal_z(config, snap, lattice, ijk, rows)
+        nz = normal_z(config, snap, lattice, rows)
         im = ax.scatter(snap["position"][rows, 0] * 1e6, snap["position"][rows, 2] * 1e6, c=nz,
                         s=size, cmap="coolwarm", vmin=-1, vmax=1, marker="s")
     ax.set_aspect("equal")

@@ -1,4 +1,5 @@
-"""Reading back the CSVs the study scripts under ``run/`` write (no psph import)."""
+"""Writing and reading back the CSVs the study and benchmark scripts under ``run/`` write
+(no psph import)."""
 
 from __future__ import annotations
 
@@ -27,3 +28,35 @@ def _value(text):
         except ValueError:
             pass
     return text
+
+
+def machine() -> dict:
+    """The date and this machine's CPU model, for the benchmark CSVs."""
+    import datetime
+
+    cpu = "unknown"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"date": datetime.date.today().isoformat(), "cpu": cpu}
+
+
+def append_rows(path, fields, rows) -> None:
+    """Append ``rows`` (dicts with the keys ``fields``) to the CSV ``path``, with a header
+    when the file is new. Benchmarks append: a page shows the latest measurement of each
+    configuration and keeps the history."""
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    new = not path.exists()
+    with open(path, "a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        if new:
+            writer.writeheader()
+        writer.writerows(rows)

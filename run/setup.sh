@@ -9,7 +9,7 @@ cd "$repo"
 venv="$repo/.venv"
 stamp="$venv/.psph-setup"
 python=${PYTHON:-python3}
-h5py_version=3.16.0
+h5py_version=$(sed -n 's/^h5py==\([0-9.]*\).*/\1/p' requirements.txt)  # the one pin list
 apt_packages=(openmpi-bin libopenmpi-dev libhdf5-openmpi-dev pkgconf gcc)
 hdf5_dir=/usr/lib/x86_64-linux-gnu/hdf5/openmpi
 
@@ -49,7 +49,7 @@ fi
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
 
 log "installing Python packages"
-"${pip[@]}" install -r requirements.txt "Cython>=3,<4" "pkgconfig>=1.5.5" "setuptools>=77" wheel
+"${pip[@]}" install -r <(grep -v '^h5py==' requirements.txt)
 
 if ! "$venv/bin/python" -c 'import h5py, sys; sys.exit(not h5py.get_config().mpi)' 2>/dev/null; then
     log "building h5py $h5py_version against Debian's parallel HDF5 (about 3 minutes)"

@@ -7,7 +7,8 @@ Measures, with 2 ranks on the 2 cores (each core sharing the memory bandwidth, a
 full cluster node):
 
 - the compute cost ``c`` per owned particle and step of the laser loop (the loop's
-  time less the time spent in halo exchanges and collectives, per rank);
+  time less the time spent in halo exchanges and collectives, per rank, from the
+  communicator's own timers);
 - the halo exchange between two ranks as ``alpha + beta * bytes`` (a least-squares fit
   over messages of 1k to 128k doubles), and the latency of the step's small collective;
 
@@ -36,7 +37,7 @@ import time
 import numpy as np
 
 import psph
-from psph.cases import sheet
+from psph.labels import REMOVED
 from psph.parallel import world
 
 SCENES = {"203k": "laser_203k", "672k": "laser_672k", "1.6M": "laser_1600k"}
@@ -86,32 +87,23 @@ def compute_cost(comm, scene):
     of the zone that work lies in (the removed particles' extent, plus the support on
     each side), the sheet's length along it, and the step count."""
     cfg = psph.load(scene, ['output.dir=""']).config
-    sim = sheet.Simulation(cfg, comm)
-    spent = {"comm": 0.0}
-    for obj, name in ((sim.halo, "update"), (sim.comm, "sum_array"), (sim.comm, "sum_and_max")):
-        f = getattr(obj, name)
-
-        def timed(*a, _f=f):
-            t0 = time.perf_counter()
-            r = _f(*a)
-            spent["comm"] += time.perf_counter() - t0
-            return r
-
-        setattr(obj, name, timed)
+    case, sim = psph.prepare(cfg, comm)
     comm.barrier()
+    comm.timers.clear()  # psph's own timers of the halo exchanges and the collectives
     t0 = time.perf_counter()
     for _ in range(sim.steps):
         sim.step()
     loop = time.perf_counter() - t0
+    spent = comm.timers["halo"] + comm.timers["reductions"]
     beam = sum(sim.timers[k] for k in BEAM_WORK)
     n = sim.particles.n_owned
-    c = comm.max((loop - spent["comm"] - beam) / sim.steps / n)
+    c = comm.max((loop - spent - beam) / sim.steps / n)
     w = comm.sum(beam) / sim.steps
     axis = cfg.parallel.slab_axis
-    y = sim.particles.positions[:n][sim.label[:n] == 3, axis]
+    y = sim.particles.positions[:n][case.label[:n] == REMOVED, axis]
     lo = comm.min(float(y.min()) if y.size else np.inf)
     hi = comm.max(float(y.max()) if y.size else -np.inf)
-    lat = sim.lattice
+    lat = case.lattice
     zone = (hi - lo) + 2 * 2 * sim.operator.h if hi >= lo else 0.0
     return c, w, zone, lat.hi[axis] - lat.lo[axis], sim.steps, loop
 

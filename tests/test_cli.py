@@ -24,7 +24,7 @@ def psph(*args, ranks=None, timeout=300):
 
 def test_scene_runs_from_the_command_line_with_overrides(tmp_path):
     out = tmp_path / "r.json"
-    proc = psph("run/gaussian_pulse.toml", "--scheme", "bsh", "--dx", "1", "--arrangement",
+    proc = psph("gaussian_pulse", "--scheme", "bsh", "--dx", "1", "--arrangement",
                 "regular", "--kernel", "cubic_spline", "--h-over-dx", "1.25", "--integrator",
                 "euler", "--chi", "0.1", "--json", str(out))
     assert proc.returncode == 0, proc.stderr
@@ -49,11 +49,14 @@ def test_list_and_check():
         (["--set", "numeric.scheme=BSH"], "unknown section [numeric] (did you mean 'numerics'?)"),
         (["--set", "lattice.dx='big'"], "lattice.dx = 'big' must be of type float"),
         (["--dx", "0.3"], "dx = 0.3 does not divide the box side x"),
-        (["--dx", "-1"], "dx must be positive"),
-        (["--scheme", "SPH"], "unknown scheme 'SPH'; choose one of BSH, PSE, RKPM, CSPM, ICSPM, FMFS"),
-        (["--kernel", "gauss"], "unknown kernel 'gauss'; choose one of cubic_spline, wendland_quintic"),
-        (["--set", "time.tf=0.05"], "tf = 0.05 must be after t0 = 0.1"),
-        (["--arrangement", "random"], "unknown arrangement 'random'; choose one of regular, jittered"),
+        (["--dx", "-1"], "lattice.dx = -1.0 must be a positive number"),
+        (["--scheme", "SPH"], "numerics.scheme = 'SPH' is not known (did you mean 'BSH'?); "
+                              "choose one of 'BSH', 'PSE', 'RKPM', 'CSPM', 'ICSPM', 'FMFS'"),
+        (["--kernel", "gauss"], "numerics.kernel = 'gauss' is not known; choose one of "
+                                "'cubic_spline', 'wendland_quintic'"),
+        (["--set", "time.tf=0.05"], "time.tf = 0.05 must be after time.t0 = 0.1"),
+        (["--arrangement", "random"], "lattice.arrangement = 'random' is not known; choose one "
+                                      "of 'regular', 'jittered'"),
     ],
 )
 def test_bad_input_gives_one_message_and_status_2(args, message):
@@ -119,7 +122,7 @@ def test_unknown_scene_is_named():
 )
 def test_bad_laser_scene_gives_one_message_and_status_2(args, message, tmp_path):
     scene_file = tmp_path / "laser.toml"
-    scene_file.write_text((ROOT / "run" / "laser_27k.toml").read_text().replace(
+    scene_file.write_text((ROOT / "psph" / "scenes" / "laser_27k.toml").read_text().replace(
         'dir = "out/laser_27k"', f'dir = "{tmp_path / "out"}"'))
     proc = psph(str(scene_file), *args)
     assert proc.returncode == 2, proc.stdout + proc.stderr

@@ -20,7 +20,7 @@ _results = {}
 def result(comm, **kw):
     key = tuple(sorted(kw.items()))
     if key not in _results:
-        _results[key] = run(GaussianPulse(**kw), comm, keep_field=True)
+        _results[key] = run(GaussianPulse.of(**kw), comm, keep_field=True)
     return _results[key]
 
 
@@ -85,19 +85,19 @@ def test_exact_solution_is_normalised():
 def test_the_result_reports_the_conditioning_of_the_correction_matrices(comm):
     """Min <= median <= max of the 1-norm condition numbers over every corrected row, none
     above the limit on this cloud, the fallback count; 1 for BSH (no matrix to invert)."""
-    fmfs = run(GaussianPulse(scheme="FMFS", dx=1.0), comm)["conditioning"]
+    fmfs = run(GaussianPulse.of(scheme="FMFS", dx=1.0), comm)["conditioning"]
     assert 1.0 < fmfs["min"] <= fmfs["median"] <= fmfs["max"] < 1e8
     assert fmfs["over_limit"] == 0 and fmfs["fallback"] == 0
-    bsh = run(GaussianPulse(scheme="BSH", dx=1.0), comm)["conditioning"]
+    bsh = run(GaussianPulse.of(scheme="BSH", dx=1.0), comm)["conditioning"]
     assert bsh["min"] == bsh["max"] == 1.0 and bsh["fallback"] == 0
 
 
 def test_a_step_above_the_operators_limit_is_refused_and_auto_chi_lowers_it(comm):
-    from psph.cases.gaussian_pulse import UnstableStep
+    from psph.errors import UnstableStep
 
     with pytest.raises(UnstableStep, match=r"chi = 5\.0 is above the stability limit"):
-        run(GaussianPulse(dx=1.0, chi=5.0), comm)
-    r = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm)
+        run(GaussianPulse.of(dx=1.0, chi=5.0), comm)
+    r = run(GaussianPulse.of(dx=1.0, chi=5.0, auto_chi=True), comm)
     st = r["stability"]
     assert st["chi"] <= st["chi_stable"] < 5.0 and st["chi_requested"] == 5.0
     assert st["power_estimate"] <= st["spectral_bound"] <= st["gershgorin_bound"]
@@ -107,9 +107,9 @@ def test_a_step_above_the_operators_limit_is_refused_and_auto_chi_lowers_it(comm
 def test_rkc_takes_the_stages_a_large_step_needs(comm):
     """Stable, not accurate: 4x Euler's step in 3 or more stages; the error grows with the
     step (3.4e-3 against Euler's 5.8e-4 at chi = 0.25), but stays bounded."""
-    euler = run(GaussianPulse(dx=0.5, integrator="euler"), comm)
+    euler = run(GaussianPulse.of(dx=0.5, integrator="euler"), comm)
     chi = 4.0 * euler["stability"]["chi_stable"]
-    r = run(GaussianPulse(dx=0.5, integrator="rkc", chi=chi), comm)
+    r = run(GaussianPulse.of(dx=0.5, integrator="rkc", chi=chi), comm)
     assert r["stability"]["stages"] >= 3 and r["stability"]["chi"] == chi
     assert r["L2"] < 10.0 * euler["L2"]
 
@@ -119,16 +119,16 @@ def test_rkc_takes_the_stages_a_large_step_needs(comm):
                                         ("rkc_stages", 1)])
 def test_bad_numerics_are_refused_with_the_choices(key, value):
     with pytest.raises(ValueError, match=repr(value)):
-        GaussianPulse(**{key: value})
+        GaussianPulse.of(**{key: value})
 
 
 def test_the_treatments_are_reported_and_switch_off(comm):
-    on = run(GaussianPulse(scheme="CSPM", dx=0.5), comm)
-    off = run(GaussianPulse(scheme="CSPM", dx=0.5, boundary_rows="scheme", stabilise=False),
+    on = run(GaussianPulse.of(scheme="CSPM", dx=0.5), comm)
+    off = run(GaussianPulse.of(scheme="CSPM", dx=0.5, boundary_rows="scheme", stabilise=False),
               comm)
     assert on["blend"] == 0.3 and on["blend_scheme"] == "FMFS" and on["boundary_rows_pse"] > 0
     assert off["blend"] == 0.0 and off["boundary_rows_pse"] == 0
-    fmfs = run(GaussianPulse(scheme="FMFS", dx=0.5), comm)  # no growing modes: untouched
+    fmfs = run(GaussianPulse.of(scheme="FMFS", dx=0.5), comm)  # no growing modes: untouched
     assert fmfs["blend"] == 0.0 and fmfs["boundary_rows_pse"] == 0
 
 
@@ -149,15 +149,15 @@ def test_switching_a_needed_treatment_off_warns(comm):
     log = logger(comm)  # configured first: configuring replaces its handlers
     log.addHandler(keep)
     try:
-        run(GaussianPulse(scheme="CSPM", dx=1.0, stabilise=False), comm)
+        run(GaussianPulse.of(scheme="CSPM", dx=1.0, stabilise=False), comm)
         assert any("positive real part in the jittered cloud's bulk" in m
                    for m in keep.messages)
         keep.messages.clear()
-        run(GaussianPulse(scheme="FMFS", dx=1.0, stabilise=False, boundary_rows="scheme"),
+        run(GaussianPulse.of(scheme="FMFS", dx=1.0, stabilise=False, boundary_rows="scheme"),
             comm)
-        run(GaussianPulse(scheme="RKPM", dx=1.0, stabilise=False), comm)  # Wendland: no mode
+        run(GaussianPulse.of(scheme="RKPM", dx=1.0, stabilise=False), comm)  # Wendland: no mode
         assert not keep.messages  # FMFS needs neither treatment, RKPM here not the blend
-        run(GaussianPulse(scheme="ICSPM", dx=1.0, boundary_rows="scheme"), comm)
+        run(GaussianPulse.of(scheme="ICSPM", dx=1.0, boundary_rows="scheme"), comm)
         assert any("the one-sided rows (ICSPM)" in m for m in keep.messages)
     finally:
         log.removeHandler(keep)

@@ -20,37 +20,28 @@ h = 1.5 dx grow.
 
 import numpy as np
 import pytest
-from scipy.sparse.linalg import eigs
 
-from psph.cases import gaussian_pulse, sheet
-from psph.cases.gaussian_pulse import GaussianPulse
-from psph.cases.verification import config, only
+from psph.config.pulse import GaussianPulse
+from psph.kernels import KERNELS as _KERNELS
 from psph.parallel import world
 from psph.schemes import SCHEMES
+from psph.studies.spectra import pulse_matrix, rightmost
+from psph.studies.verification import config, only, simulation
 
 SELF = world().split(world().rank)
 ROUND_OFF = 1e-8
-KERNELS = ("cubic_spline", "wendland_quintic")
-
-
-def rightmost(a) -> float:
-    """The largest real part of an eigenvalue of ``a`` over its spectral radius."""
-    rho = float(np.abs(eigs(a, k=2, which="LM", return_eigenvectors=False, tol=1e-6)).max())
-    # no convergence raises ArpackNoConvergence: a test must not pass on a partial answer
-    values = eigs(a, k=3, which="LR", tol=1e-9, maxiter=50000, return_eigenvectors=False)
-    return float(values.real.max()) / rho
+KERNELS = tuple(_KERNELS)
+# (rightmost: no ARPACK convergence raises, so a test cannot pass on a partial answer)
 
 
 def pulse_operator(scheme, kernel, h_over_dx, boundary_rows="PSE", stabilise=True,
                    half_width=2.0, seed=777, arrangement="jittered"):
     """The Gaussian-pulse operator, as its case assembles it, on its cloud (jittered by
     default), restricted to the updated rows (the fixed layer is a Dirichlet boundary)."""
-    cfg = GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
-                        half_width=half_width, seed=seed, arrangement=arrangement,
-                        boundary_rows=boundary_rows, stabilise=stabilise)
-    particles, _, op, _ = gaussian_pulse.setup(cfg, SELF)
-    keep = np.flatnonzero(~particles.on_face)
-    return op.matrix()[keep][:, keep]
+    cfg = GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h_over_dx, dx=0.25,
+                           half_width=half_width, seed=seed, arrangement=arrangement,
+                           boundary_rows=boundary_rows, stabilise=stabilise)
+    return pulse_matrix(cfg, SELF)[0]
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
@@ -91,7 +82,7 @@ def sheet_after_removal(*overrides):
     the live rows."""
     cfg = config("laser_27k", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=40e-6",
                  "time.end=40e-6", *overrides)
-    sim = sheet.Simulation(only(cfg, laser=True, removal=True), SELF)
+    _, sim = simulation(only(cfg, laser=True, removal=True), SELF)
     n = sim.particles.n_owned
     for _ in range(sim.steps):
         sim.step()

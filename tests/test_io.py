@@ -19,6 +19,7 @@ import pytest
 import psph
 from psph.io import hdf5
 from psph.io.hdf5 import read_snapshot
+from psph.labels import REMOVED
 from psph.parallel import world
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,7 +50,7 @@ def test_snapshots_and_xdmf_match_the_run(tmp_path):
             assert snap["removed"] == row["n_removed"]
     f = result["fields"]
     last = read_snapshot(paths[-1])
-    alive = f["label"] != 3
+    alive = f["label"] != REMOVED
     np.testing.assert_array_equal(last["gid"], f["gid"][alive])
     np.testing.assert_array_equal(last["temperature"], f["temperature"][alive])
     np.testing.assert_array_equal(last["position"], f["position"][alive])
@@ -63,7 +64,7 @@ def test_large_blocks_are_written_in_several_calls(tmp_path, monkeypatch):
     monkeypatch.setattr(hdf5, "MAX_BYTES_PER_CALL", 1000)  # ~40 rows of positions per call
     result = short_run(tmp_path, comm, "time.end=5e-6", "effects.laser.end=5e-6")
     last = read_snapshot(sorted(glob.glob(str(tmp_path / "fields" / "step_*.h5")))[-1])
-    alive = result["fields"]["label"] != 3
+    alive = result["fields"]["label"] != REMOVED
     np.testing.assert_array_equal(last["position"], result["fields"]["position"][alive])
 
 
@@ -92,7 +93,7 @@ def test_snapshots_under_mpi_match_one_rank(tmp_path_factory, comm):
     if comm.is_root:
         last = read_snapshot(sorted(glob.glob(f"{out}/many/fields/step_*.h5"))[-1])
         f = many["fields"]
-        alive = f["label"] != 3
+        alive = f["label"] != REMOVED
         ok = (np.array_equal(last["gid"], f["gid"][alive])
               and np.array_equal(last["temperature"], f["temperature"][alive])
               and set(np.unique(last["rank"]).tolist()) == set(range(comm.size)))

@@ -1,5 +1,5 @@
 """Long runs of the hard cases stay bounded (issue 5, item 4; bounds in
-:mod:`psph.cases.boundedness`, the full-size runs in ``run/long_runs.py``).
+:mod:`psph.studies.boundedness`, the full-size runs in ``run/long_runs.py``).
 
 Given the jittered Gaussian-pulse cloud (dx = 0.5, the outer layer fixed and cold),
 when a pulse runs without sources to t = 3.0, ten times the benchmark's end time, then
@@ -16,12 +16,13 @@ import math
 
 import pytest
 
-from psph.cases import sheet
-from psph.cases.boundedness import long_pulse, violations
-from psph.cases.gaussian_pulse import GaussianPulse
-from psph.cases.verification import config
+from psph.cases import run as run_case
+from psph.config.pulse import GaussianPulse
 from psph.parallel import world
 from psph.schemes import SCHEMES
+from psph.studies import validity
+from psph.studies.boundedness import long_pulse, violations
+from psph.studies.verification import config
 
 SELF = world().split(world().rank)
 
@@ -29,20 +30,20 @@ SELF = world().split(world().rank)
 @pytest.mark.parametrize("kernel", ("cubic_spline", "wendland_quintic"))
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_a_jittered_pulse_stays_bounded_to_ten_times_the_benchmark(scheme, kernel):
-    r = long_pulse(GaussianPulse(scheme=scheme, kernel=kernel, h_over_dx=1.5, dx=0.5), SELF)
+    r = long_pulse(GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=1.5, dx=0.5), SELF)
     assert r["reached"] == pytest.approx(3.0)
     assert violations(r) == []
 
 
 @pytest.mark.parametrize("scheme", ("CSPM", "ICSPM"))
 def test_wide_cubic_cspm_and_icspm_stay_bounded_with_euler(scheme):
-    r = long_pulse(GaussianPulse(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5,
+    r = long_pulse(GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5,
                                  dx=0.5, integrator="euler"), SELF)
     assert violations(r) == []
 
 
 def test_without_the_treatments_the_same_run_blows_up():
-    r = long_pulse(GaussianPulse(scheme="CSPM", kernel="cubic_spline", h_over_dx=1.5,
+    r = long_pulse(GaussianPulse.of(scheme="CSPM", kernel="cubic_spline", h_over_dx=1.5,
                                  dx=0.5, boundary_rows="scheme", stabilise=False), SELF)
     assert r["max_rise"] > 0.1 and violations(r)
 
@@ -51,10 +52,10 @@ def test_without_the_treatments_the_same_run_blows_up():
 def test_the_seeds_unreliable_laser_runs_stay_valid_to_ten_times_the_pulse(scheme):
     cfg = config("laser_27k", f"numerics.scheme={scheme}", "numerics.kernel=cubic_spline",
                  "numerics.h_over_dx=1.5", "time.end=1.5e-3")
-    s = sheet.run(cfg, SELF)["summary"]
+    s = run_case(cfg, SELF)["summary"]
     ex = s["extremes"]
-    mat = cfg.material
     assert all(math.isfinite(v) for v in ex.values())
-    assert ex["min_temperature"] >= mat.initial_temperature - 1.0
-    assert ex["max_temperature"] <= mat.melting_temperature + ex["max_step_rise"]
+    assert validity.violations(s, cfg) == []
+    # the bound is a real one: before removal the hottest particle is above T_m
+    assert ex["max_temperature_before_removal"] > cfg.material.melting_temperature
     assert abs(s["energy"]["relative_residual"]) < 1e-2

@@ -29,12 +29,12 @@ def compare_with_one_rank(comm, config):
 
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_every_scheme_matches_one_rank(comm, scheme):
-    assert compare_with_one_rank(comm, GaussianPulse(scheme=scheme, dx=0.5, arrangement="jittered"))
+    assert compare_with_one_rank(comm, GaussianPulse.of(scheme=scheme, dx=0.5, arrangement="jittered"))
 
 
 @pytest.mark.parametrize("axis", [0, 2])
 def test_benchmark_matches_one_rank_at_dx_quarter(comm, axis):
-    assert compare_with_one_rank(comm, GaussianPulse(scheme="FMFS", dx=0.25, slab_axis=axis))
+    assert compare_with_one_rank(comm, GaussianPulse.of(scheme="FMFS", dx=0.25, slab_axis=axis))
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
@@ -66,7 +66,7 @@ def test_halo_update_copies_the_owners_values(comm):
 @pytest.mark.parametrize("axis", [0, 1])
 def test_laser_case_with_the_beam_on_a_rank_cut_matches_one_rank(comm, axis):
     import psph
-    from psph.cases.compare import beam_on_cut, compare_with_one_rank
+    from psph.studies.compare import beam_on_cut, compare_with_one_rank
 
     config = psph.load("laser_27k", [f"parallel.slab_axis={axis}"]).config
     report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
@@ -80,12 +80,12 @@ def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):
     """The watchdog's flag travels in the step's one sum: every rank raises, none hangs,
     and every rank reports the same particle."""
     import psph
-    from psph.cases import sheet
+    from psph.errors import WatchdogError
 
     config = psph.load("laser_27k", ["numerics.chi=2.0", "numerics.accept_unstable=true",
                                      "numerics.scheme=PSE", 'output.dir=""']).config
-    with pytest.raises(sheet.WatchdogError) as info:
-        sheet.run(config, comm)
+    with pytest.raises(WatchdogError) as info:
+        psph.run(config, comm)
     messages = comm.allgather(str(info.value))
     assert all(m == messages[0] for m in messages) and "particle gid" in messages[0]
 
@@ -94,11 +94,10 @@ def test_the_stable_step_does_not_depend_on_the_rank_count(comm):
     """The power method starts from a hash of the global ids: 2 ranks give 1 rank's
     estimate to round-off (the sums over ranks are split differently)."""
     import psph
-    from psph.cases import sheet
 
     config = psph.load("laser_27k", ['output.dir=""']).config
-    many = sheet.Simulation(config, comm).stability
-    solo = sheet.Simulation(config, comm.split(comm.rank)).stability
+    many = psph.prepare(config, comm)[1].stability
+    solo = psph.prepare(config, comm.split(comm.rank))[1].stability
     assert abs(many["power_estimate"] - solo["power_estimate"]) <= 1e-10 * solo["power_estimate"]
     assert many["gershgorin_bound"] == solo["gershgorin_bound"]
 
@@ -106,13 +105,14 @@ def test_the_stable_step_does_not_depend_on_the_rank_count(comm):
 def test_a_pulse_step_above_the_limit_is_refused_on_every_rank(comm):
     """The limit is a collective figure: every rank raises the same message, none hangs;
     and with auto_chi every rank runs at the same lowered chi as one rank does."""
-    from psph.cases.gaussian_pulse import GaussianPulse, UnstableStep, run
+    from psph.cases.gaussian_pulse import GaussianPulse, run
+    from psph.errors import UnstableStep
 
     with pytest.raises(UnstableStep) as refused:
-        run(GaussianPulse(dx=1.0, chi=5.0), comm)
+        run(GaussianPulse.of(dx=1.0, chi=5.0), comm)
     messages = comm.allgather(str(refused.value))
     assert len(set(messages)) == 1
-    many = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm)
-    solo = run(GaussianPulse(dx=1.0, chi=5.0, auto_chi=True), comm.split(comm.rank))
+    many = run(GaussianPulse.of(dx=1.0, chi=5.0, auto_chi=True), comm)
+    solo = run(GaussianPulse.of(dx=1.0, chi=5.0, auto_chi=True), comm.split(comm.rank))
     assert many["stability"]["chi"] == solo["stability"]["chi"]
     assert abs(many["L2"] - solo["L2"]) <= 1e-12 * solo["L2"]

@@ -1,7 +1,6 @@
 """Cell-linked neighbour lists against a k-d tree, including pairs exactly at the radius."""
 
 import numpy as np
-import pytest
 from pairs import reference_pairs
 
 from psph.lattice import Lattice

@@ -14,7 +14,7 @@ def test_progress_bar_only_on_root_and_on_a_terminal(capsys):
     assert ProgressBar(other, 10, True).bar is None  # never on other ranks
     bar = ProgressBar(root, 3, True)
     for n in range(3):
-        bar(None, {"time": (n + 1) * 1e-6, "removed_volume_pct": 1.5})
+        bar.after_step(None, {"time": (n + 1) * 1e-6, "removed_volume_pct": 1.5})
     assert bar.bar.n == 3 and bar.bar.postfix == "t = 3.00 us, removed 1.5 %"
     bar.close()
     assert "step/s" in capsys.readouterr().err

@@ -68,10 +68,10 @@ def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_pa
     """In process: the rows that a restore rebuilds get the same scheme as in the unbroken
     run, including the one-sided wall rows of CSPM (surface scheme) next to the hole."""
     from psph import labels
-    from psph.cases import sheet
-    from psph.cases.verification import config, only
     from psph.io import checkpoint
     from psph.parallel import world
+    from psph.scene import to_data
+    from psph.studies.verification import config, only, simulation
 
     solo = world().split(world().rank)
     cfg = only(config("laser_27k", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=40e-6",
@@ -79,13 +79,18 @@ def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_pa
                       "numerics.h_over_dx=1.5", "numerics.walls=one_sided",
                       "numerics.volumes=full", "numerics.truncated_rows=scheme"),
                laser=True, removal=True)
-    unbroken = sheet.Simulation(cfg, solo)
+    case, unbroken = simulation(cfg, solo)
     for _ in range(unbroken.steps):
         unbroken.step()
-    assert (unbroken.label == labels.REMOVED).any()  # material was removed
-    path = checkpoint.write_checkpoint(tmp_path, unbroken, [], None)
-    restored = sheet.Simulation(cfg, solo)
-    checkpoint.restore(restored, path, checkpoint.read_state(path))
+    assert (case.label == labels.REMOVED).any()  # material was removed
+    path = checkpoint.write_checkpoint(tmp_path, solo, unbroken.step_index,
+                                       checkpoint.components(unbroken, case, []),
+                                       {"scene": to_data(cfg)})
+    again, restored = simulation(cfg, solo)
+    checkpoint.restore(path, solo, checkpoint.components(restored, again, []),
+                       checkpoint.read_state(path))
+    again.after_restore(restored)
+    np.testing.assert_array_equal(case.label, again.label)
     a, b = unbroken.operator, restored.operator
     np.testing.assert_array_equal(a.surface, b.surface)
     scale = abs(a.matrix()).max()

@@ -4,17 +4,19 @@ Given small sheets built from the shipped scenes, when they run, then flux, loss
 energy, normals and the removal update match exact or hand-checked values.
 """
 
-import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from psph import effects, labels
-from psph.cases import sheet, verification
-from psph.cases.verification import config, only
+from psph.cases import run as run_case
+from psph.config.effects import Effects
+from psph.errors import SetupError, WatchdogError
 from psph.neighbors import PAIR_MARGIN
 from psph.parallel import world
+from psph.studies import verification
+from psph.studies.verification import config, only, simulation
 
 SELF = world().split(world().rank)  # each rank runs these serial tests on its own
 
@@ -45,7 +47,7 @@ def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, integrator
                  f"numerics.integrator={integrator}")
     if not all_effects:
         cfg = only(cfg, laser=True)
-    s = sheet.run(cfg, SELF)["summary"]
+    s = run_case(cfg, SELF)["summary"]
     e = s["energy"]
     assert e["relative_residual"] <= 1e-10
     if all_effects:
@@ -56,7 +58,7 @@ def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, integrator
 
 
 def test_mixed_schemes_report_their_residual():
-    s = sheet.run(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6"), SELF)["summary"]
+    s = run_case(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6"), SELF)["summary"]
     assert (s["scheme"], s["surface_scheme"]) == ("FMFS", "PSE")
     # measured 1.2e-3 (docs/laser-verification.md has the full run: 2e-3)
     assert 1e-5 < s["energy"]["relative_residual"] < 5e-3
@@ -96,29 +98,29 @@ def test_one_particle_reaching_the_melting_point(rule):
     cfg = config("laser_27k", "domain.lx=40e-6", "domain.ly=40e-6", "domain.lz=40e-6",
                  "numerics.scheme=FMFS", "numerics.chi=0.01")
     cfg = only(cfg, removal=replace(cfg.effects.removal, candidates=rule))
-    sim = sheet.Simulation(cfg, SELF)
-    before = sim.label.copy()
-    centre = int(np.flatnonzero((sim.ijk == [4, 4, 4]).all(axis=1))[0])
+    case, sim = simulation(cfg, SELF)
+    before = case.label.copy()
+    centre = int(np.flatnonzero((case.ijk == [4, 4, 4]).all(axis=1))[0])
     sim.field[centre] = 2.0 * cfg.material.melting_temperature
     row = sim.step()
-    assert row["n_removed"] == 1 and sim.label[centre] == labels.REMOVED
-    offsets = np.abs(sim.ijk - sim.ijk[centre])
+    assert row["n_removed"] == 1 and case.label[centre] == labels.REMOVED
+    offsets = np.abs(case.ijk - case.ijk[centre])
     if rule == "nearest":
         near = (offsets.max(axis=1) == 1)
     else:
         d = np.linalg.norm(sim.particles.positions - sim.particles.positions[centre], axis=1)
         near = (d < 2 * sim.operator.h * (1 - PAIR_MARGIN)) & (d > 0)
-    changed = np.flatnonzero(sim.label != before)
+    changed = np.flatnonzero(case.label != before)
     expected = np.flatnonzero(near & (before == labels.INTERIOR))
     assert set(changed) == set(expected) | {centre}
-    assert (sim.label[expected] == labels.SURFACE).all()
-    assert sim.removed_time[centre] == pytest.approx(sim.dt)
+    assert (case.label[expected] == labels.SURFACE).all()
+    assert sim.effect("removal").removed_time[centre] == pytest.approx(sim.dt)
     # no row reads the removed particle any more ...
     assert not np.any(sim.operator.col[sim.operator.entries()[0]] == centre)
     # ... so poisoning it changes nothing
     sim.field[centre] = np.nan
     sim.step()
-    live = sim.label != labels.REMOVED
+    live = case.label != labels.REMOVED
     assert np.isfinite(sim.field[live]).all()
 
 
@@ -126,8 +128,8 @@ def test_one_particle_reaching_the_melting_point(rule):
 def test_watchdog_stops_an_unstable_run_and_keeps_its_output(tmp_path):
     cfg = config("laser_27k", "numerics.chi=2.0", "numerics.accept_unstable=true",
                  "numerics.scheme=PSE", f"output.dir={str(tmp_path)!r}")
-    with pytest.raises(sheet.WatchdogError) as info:
-        sheet.run(cfg, SELF)
+    with pytest.raises(WatchdogError) as info:
+        run_case(cfg, SELF)
     message = str(info.value)
     for word in ("step", "gid", "label", "conduction", "laser", "K/s"):
         assert word in message
@@ -138,15 +140,15 @@ def test_watchdog_stops_an_unstable_run_and_keeps_its_output(tmp_path):
 
 
 def test_chi_above_the_stability_limit_is_refused():
-    with pytest.raises(sheet.SetupError, match="numerics.chi = 2.0 is above the stability"):
-        sheet.Simulation(config("laser_27k", "numerics.chi=2.0"), SELF)
+    with pytest.raises(SetupError, match="numerics.chi = 2.0 is above the stability"):
+        simulation(config("laser_27k", "numerics.chi=2.0"), SELF)
 
 
 # --- only the effects a scene calls for -----------------------------------------------
 def test_absent_effects_are_never_built():
     before = effects.BUILT.copy()
     cfg = only(config("laser_27k", "time.end=5e-6", "effects.laser.end=5e-6"), laser=True)
-    s = sheet.run(cfg, SELF)["summary"]
+    s = run_case(cfg, SELF)["summary"]
     assert effects.BUILT["laser"] == before["laser"] + 1
     for name in ("convection", "radiation", "removal"):
         assert effects.BUILT[name] == before[name]
@@ -158,13 +160,13 @@ def test_effects_at_zero_strength_equal_absent_effects():
     base = config("laser_27k", "time.end=20e-6", "effects.laser.end=20e-6",
                   "numerics.scheme=PSE")
     c = base.effects
-    zero = replace(base, effects=sheet.Effects(
+    zero = replace(base, effects=Effects(
         laser=c.laser, removal=c.removal,
         convection=replace(c.convection, coefficient=0.0),
         radiation=replace(c.radiation, emissivity=0.0)))
     absent = only(base, laser=True, removal=True)
-    a = sheet.run(zero, SELF, keep_fields=True)
-    b = sheet.run(absent, SELF, keep_fields=True)
+    a = run_case(zero, SELF, keep_fields=True)
+    b = run_case(absent, SELF, keep_fields=True)
     np.testing.assert_allclose(a["fields"]["temperature"], b["fields"]["temperature"],
                                rtol=1e-13, atol=0)
     np.testing.assert_array_equal(a["fields"]["label"], b["fields"]["label"])
@@ -172,14 +174,14 @@ def test_effects_at_zero_strength_equal_absent_effects():
     assert b["summary"]["effects"] == ["laser", "removal"]
     # and a laser at zero power heats nothing
     dark = only(base, laser=replace(c.laser, power=0.0))
-    f = sheet.run(dark, SELF, keep_fields=True)["fields"]
+    f = run_case(dark, SELF, keep_fields=True)["fields"]
     assert np.all(f["temperature"] == base.material.initial_temperature)
 
 
 def test_pulse_start_and_end():
     cfg = only(config("laser_27k", "time.end=20e-6", "numerics.scheme=PSE"),
                laser=replace(config().effects.laser, start=5e-6, end=10e-6))
-    series = sheet.run(cfg, SELF)["series"]
+    series = run_case(cfg, SELF)["series"]
     power = np.array([r["absorbed_power"] for r in series])
     t0 = np.array([r["time"] for r in series]) - series[0]["time"]  # step start times
     on = (t0 >= 5e-6 - 1e-12) & (t0 < 10e-6 - 1e-12)
@@ -189,8 +191,8 @@ def test_pulse_start_and_end():
 def test_template_rows_change_the_speed_not_the_result():
     """The bulk rows' shared template moves weights by at most 1e-12 of their size: the
     whole laser run (removal included) keeps its labels and its temperatures to 1e-11."""
-    with_template = sheet.run(config("laser_27k"), SELF, keep_fields=True)
-    without = sheet.run(config("laser_27k", "numerics.template=false"), SELF, keep_fields=True)
+    with_template = run_case(config("laser_27k"), SELF, keep_fields=True)
+    without = run_case(config("laser_27k", "numerics.template=false"), SELF, keep_fields=True)
     s = with_template["summary"]
     assert s["template_rows"] > 0.5 * s["particles"] and without["summary"]["template_rows"] == 0
     assert s["labels"]["removed"] > 500

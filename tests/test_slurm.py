@@ -24,7 +24,7 @@ def test_scripts_are_valid_bash(script):
 def test_job_scripts_run_existing_scenes_with_checkpoints_and_requeue(script):
     text = script.read_text()
     scene = re.search(r"run_scene\.sh (\S+) ", text).group(1)
-    assert (ROOT / "run" / f"{scene}.toml").exists()
+    assert (ROOT / "psph" / "scenes" / f"{scene}.toml").exists()
     assert "#SBATCH --requeue" in text and "checkpoint_every" in text
     assert "--ntasks" in text and "--time" in text
 

@@ -11,101 +11,34 @@ have eigenvalues with a positive real part, up to the spectral radius itself, so
 ``boundary_rows = "PSE"`` (the default) assembles those rows of these two schemes
 (:data:`psph.schemes.stability.ONE_SIDED_SCHEMES`) with PSE, as the laser case does its
 surface rows; ``"scheme"`` keeps the run's scheme there. The other schemes keep their
-own rows (they have no growing mode there). On a jittered
-cloud CSPM and ICSPM (and RKPM, slowly) also grow in the bulk; ``stabilise`` (default
-on) blends FMFS into them (:func:`psph.schemes.stability.blend_for`), on a regular
-lattice it blends PSE into the schemes whose lattice stencil grows. The time step is checked against the
-operator's spectrum (:func:`psph.spectrum.stable_chi`): a ``chi`` above the limit is
-refused unless ``auto_chi`` (lower it to the limit) or ``accept_unstable`` is set.
+own rows (they have no growing mode there). On a jittered cloud CSPM and ICSPM (and
+RKPM, slowly) also grow in the bulk; ``stabilise`` (default on) blends FMFS into them
+(:func:`psph.schemes.stability.blend_for`), on a regular lattice it blends PSE into the
+schemes whose lattice stencil grows. The time step is checked against the operator's
+spectrum (:func:`psph.spectrum.stable_chi`): a ``chi`` above the limit is refused
+unless ``auto_chi`` (lower it to the limit) or ``accept_unstable`` is set.
 
-**Error definition** (used everywhere in psph and its docs): with ``e_i = T_i - T_exact(x_i,
-tf)`` over the *updated* particles (all but the outer layer), ``L2 = sqrt(mean(e_i^2))``
-(an RMS) and ``Linf = max |e_i|``.
+**Error definition** (used everywhere in psph and its docs): with ``e_i = T_i -
+T_exact(x_i, tf)`` over the *updated* particles (all but the outer layer),
+``L2 = sqrt(mean(e_i^2))`` (an RMS) and ``Linf = max |e_i|``.
 """
 
 from __future__ import annotations
 
 import math
 
-from dataclasses import asdict, dataclass
-
 import numpy as np
 
-from psph.conduction import Conduction
-from psph import spectrum
-from psph.integrate import INTEGRATORS, diffusion_time_step, make_integrator, plan_steps
-from psph.kernels import SUPPORT_FACTOR, kernel_id
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
-from psph.operator import DEFAULT_COND_LIMIT, assemble_operator, conditioning
-from psph.parallel import distribute_lattice
-from psph.schemes import scheme_name
-from psph.log import logger
-from psph.schemes.stability import (ONE_SIDED_SCHEMES, any_cut_support, near_faces,
-                                    untreated_modes)
+from psph.cases.base import Case, register
+from psph.cases import base
+from psph.config.pulse import GaussianPulse
+from psph.kernels import SUPPORT_FACTOR
+from psph.operator import conditioning
+from psph.schemes.stability import ONE_SIDED_SCHEMES, any_cut_support, near_faces
+from psph.setup import Plan, Rows, build, discretise
+from psph.simulation import Simulation
 
-ARRANGEMENTS = {"regular": 0.0, "jittered": 0.25}
-BOUNDARY_ROWS = ("PSE", "scheme")
-STABILITY_ESTIMATES = ("power", "gershgorin")
-
-
-class UnstableStep(ValueError):
-    """``chi`` is above the stability limit of the assembled operator (raised on every
-    rank, with the same message)."""
-
-
-@dataclass(frozen=True)
-class GaussianPulse:
-    """Parameters of one Gaussian-pulse run (defaults: the seed's set-up)."""
-
-    scheme: str = "FMFS"
-    kernel: str = "wendland_quintic"
-    h_over_dx: float = 1.5
-    dx: float = 0.25
-    arrangement: str = "jittered"
-    integrator: str = "rk4"
-    chi: float = 0.25
-    t0: float = 0.1
-    tf: float = 0.3
-    alpha: float = 1.0
-    half_width: float = 5.0
-    seed: int = 12345
-    slab_axis: int = 0
-    cond_limit: float = DEFAULT_COND_LIMIT
-    boundary_rows: str = "PSE"  # rows within 2h of the fixed layer: PSE, or "scheme"
-    stabilise: bool = True  # blend a stable scheme into schemes with growing modes
-    stability_estimate: str = "power"  # or "gershgorin"
-    accept_unstable: bool = False  # run even if chi is above the stability limit
-    auto_chi: bool = False  # lower chi to the stability limit instead of refusing
-    rkc_stages: int = 0  # RKC: 0 = the fewest stable at chi
-
-    def __post_init__(self):
-        object.__setattr__(self, "scheme", scheme_name(self.scheme))
-        object.__setattr__(self, "integrator", str(self.integrator).lower())
-        kernel_id(self.kernel)
-        if self.arrangement not in ARRANGEMENTS:
-            raise ValueError(
-                f"unknown arrangement {self.arrangement!r}; choose one of {', '.join(ARRANGEMENTS)}"
-            )
-        for name, choices in (("boundary_rows", BOUNDARY_ROWS),
-                              ("stability_estimate", STABILITY_ESTIMATES),
-                              ("integrator", tuple(INTEGRATORS))):
-            if getattr(self, name) not in choices:
-                raise ValueError(f"unknown {name} {getattr(self, name)!r}; choose one of "
-                                 f"{', '.join(choices)}")
-        if self.rkc_stages != 0 and not (isinstance(self.rkc_stages, int) and self.rkc_stages >= 2):
-            raise ValueError(f"rkc_stages must be 0 (automatic) or an integer >= 2, got "
-                             f"{self.rkc_stages!r}")
-        for name in ("h_over_dx", "dx", "chi", "t0", "alpha", "half_width"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
-        if not self.tf > self.t0:
-            raise ValueError(f"tf = {self.tf!r} must be after t0 = {self.t0!r}")
-        self.lattice()  # checks that dx divides the box
-
-    def lattice(self) -> Lattice:
-        a = self.half_width
-        return Lattice((-a, -a, -a), (a, a, a), self.dx, ARRANGEMENTS[self.arrangement], self.seed)
+__all__ = ["GaussianPulse", "PulseCase", "exact", "run", "assemble", "BoundsSampler"]
 
 
 def exact(positions, t, alpha=1.0):
@@ -114,148 +47,170 @@ def exact(positions, t, alpha=1.0):
     return (4.0 * math.pi * alpha * t) ** -1.5 * np.exp(-r2 / (4.0 * alpha * t))
 
 
-def setup(config: GaussianPulse, comm):
-    """``(particles, halo, operator, marks)`` of a case on ``comm`` (collective): the
-    distributed cloud and its assembled operator, with the treatments of the module
-    docstring; ``marks``: the wall clock after the lattice, the neighbours and the
-    weights, and the bytes of the (transient) neighbour list on this rank."""
-    clock = comm.wtime
-    h = config.h_over_dx * config.dx
-    radius = SUPPORT_FACTOR * h
-    particles, halo, _ = distribute_lattice(config.lattice(), comm, config.slab_axis, radius)
-    t_lattice = clock()
-    neighbors = build_neighbor_list(particles.positions, particles.n_owned, radius, particles.gid)
-    t_neighbors = clock()
-    n = particles.n_owned
-    updated = ~particles.on_face[:n]
-    a = config.half_width
-    one_sided = (updated & (config.scheme in ONE_SIDED_SCHEMES)
-                 & near_faces(particles.positions[:n], -a, a, radius, config.dx,
-                              ARRANGEMENTS[config.arrangement]))
-    operator = assemble_operator(
-        particles.positions, particles.volume, neighbors, config.scheme, config.kernel, h,
-        config.dx, active_rows=updated, cond_limit=config.cond_limit,
-        surface_rows=one_sided if config.boundary_rows == "PSE" else None,
-        stabilise=config.stabilise,
-        cloud="lattice" if config.arrangement == "regular" else "jittered",
+def plan(config: GaussianPulse) -> Plan:
+    """The set-up of a pulse: the fixed outer layer, PSE on the one-sided rows."""
+    num, lat = config.numerics, config.lattice
+    a = lat.half_width
+    jitter = lat.jitter
+
+    def rows(particles) -> Rows:
+        n = particles.n_owned
+        radius = SUPPORT_FACTOR * num.h_over_dx * lat.dx
+        updated = ~particles.on_face[:n]
+        one_sided = (updated & (num.scheme in ONE_SIDED_SCHEMES)
+                     & near_faces(particles.positions[:n], -a, a, radius, lat.dx, jitter))
+        return Rows(active=updated, surface=one_sided if num.boundary_rows == "PSE" else None)
+
+    one_sided = (num.scheme if num.boundary_rows == "scheme" and any_cut_support(
+        SUPPORT_FACTOR * num.h_over_dx, 1.0, jitter) else None)
+    return Plan(
+        lattice=lat.lattice(), numerics=num, parallel=config.parallel,
+        alpha=config.material.alpha, t_begin=config.time.t0, t_end=config.time.tf, rows=rows,
+        what=(f"this operator ({num.scheme}, {num.kernel}, h = {num.h_over_dx} dx, "
+              f"{lat.arrangement}, boundary rows {num.boundary_rows})"),
+        cloud="lattice" if lat.arrangement == "regular" else "jittered",
+        one_sided_scheme=one_sided, end_key="time.tf", dx_key="lattice.dx",
     )
-    marks = {"lattice": t_lattice, "neighbors": t_neighbors, "weights": clock(),
-             "neighbor_bytes": neighbors.ptr.nbytes + neighbors.col.nbytes}
-    return particles, halo, operator, marks
 
 
-def _bounds(field, volume, n, comm) -> tuple:
-    """``(min T, max T, sum V T, non-finite count)`` over all owned particles
-    (one collective; NaN-safe: the non-finite ones are counted, not compared)."""
-    own = field[:n]
-    finite = np.isfinite(own)
-    sums, maxs = comm.sum_and_max(
-        [float(np.dot(volume[:n][finite], own[finite])), float(n - np.count_nonzero(finite))],
-        [-float(own[finite].min(initial=np.inf)), float(own[finite].max(initial=-np.inf))])
-    return -float(maxs[0]), float(maxs[1]), float(sums[0]), int(sums[1])
+def assemble(config: GaussianPulse, comm):
+    """``(particles, halo, operator)`` of a pulse, as its case assembles them, without
+    the stable step (for eigenvalue analyses; collective)."""
+    particles, halo, operator, _ = discretise(plan(config), comm, check=False)
+    return particles, halo, operator
+
+
+@register
+class PulseCase(Case):
+    Config = GaussianPulse
+
+    def simulation(self) -> Simulation:
+        self.built = built = build(plan(self.config), self.comm)
+        field = exact(built.particles.positions, self.config.time.t0,
+                      self.config.material.alpha)
+        self.sim = Simulation(built, field)
+        return self.sim
+
+    def observers(self, sim, keep_fields=False, progress=None) -> list:
+        from psph.progress import ProgressBar
+
+        self.keep_fields = keep_fields
+        bar = progress if callable(getattr(progress, "after_step", None)) else ProgressBar(
+            self.comm, sim.steps, progress, time_unit=(1.0, ""))
+        return [bar, self]
+
+    def finish(self, sim):
+        """The result: the errors against the exact pulse at the end, and the set-up."""
+        comm = self.comm
+        cfg = self.config
+        p = sim.particles
+        n = p.n_owned
+        op = sim.operator
+        updated = ~p.on_face[:n]
+        error = (sim.field[:n] - exact(p.positions[:n], cfg.time.tf, cfg.material.alpha))[updated]
+        count = comm.sum(int(error.size))
+        summary = op.summary()
+        timings = self.built.timings
+        result = {
+            **cfg.flat(),
+            "particles": comm.sum(n),
+            "updated": count,
+            "ranks": comm.size,
+            "steps": sim.step_index,
+            "dt": sim.dt,
+            "t_end": sim.t,
+            "L2": math.sqrt(comm.sum(float(np.dot(error, error))) / count),
+            "Linf": comm.max(float(np.abs(error).max(initial=0.0))),
+            "nnz": comm.sum(summary["nnz"]),
+            "memory_operator": comm.sum(sum(a.nbytes for a in (
+                op.ptr, op.end, op.col, op.val, op.template))),
+            "memory_neighbors": comm.sum(self.built.neighbor_bytes),
+            "fallback": comm.sum(summary["fallback"]),
+            "cond_max": comm.max(summary["cond_max"]),
+            "conditioning": conditioning(op, comm),
+            "boundary_rows_pse": comm.sum(int(np.count_nonzero(op.surface))),
+            "blend": op.blend,
+            "blend_scheme": op.blend_scheme,
+            "stability": sim.stability,
+            "time_lattice": timings["lattice"],
+            "time_neighbors": timings["neighbors"],
+            "time_weights": timings["weights"],
+            "time_stability": timings["stability"],
+            "time_setup": timings["setup"],
+            "time_loop": comm.max(sim.loop_time),
+        }
+        if self.keep_fields:
+            result["gid"] = p.gid[:n].copy()
+            result["temperature"] = sim.field[:n].copy()
+            result["on_face"] = p.on_face[:n].copy()
+        self.result = result
+
+    def check_summary(self, sim) -> str:
+        st = sim.stability
+        return (f"valid gaussian_pulse scene; {self.comm.sum(sim.particles.n_owned)} "
+                f"particles, {sim.steps} steps of {sim.dt:.4g}, chi {st['chi']} (stable up to "
+                f"{st['chi_stable']:.4g})")
+
+    def report(self, r: dict, scene_name: str) -> str:
+        return (
+            f"Gaussian pulse: {r['scheme']} {r['kernel']} h={r['h_over_dx']}dx dx={r['dx']} "
+            f"{r['arrangement']} {r['integrator']} on {r['ranks']} rank(s)\n"
+            f"  particles {r['particles']} (updated {r['updated']}; {r['boundary_rows_pse']} "
+            f"one-sided rows with PSE), nnz {r['nnz']}, fallback {r['fallback']}, "
+            f"blend {r['blend']:g} {r['blend_scheme'] if r['blend'] else ''}\n"
+            f"  steps {r['steps']} (dt {r['dt']:.6g}, t_end {r['t_end']:.6g}); chi "
+            f"{r['stability']['chi']} (stable up to {r['stability']['chi_stable']:.3g})\n"
+            f"  L2 error {r['L2']:.4e}   Linf error {r['Linf']:.4e}\n"
+            f"  time: setup {r['time_setup']:.3f} s (lattice {r['time_lattice']:.3f}, "
+            f"neighbours {r['time_neighbors']:.3f}, weights {r['time_weights']:.3f}, "
+            f"stable step {r['time_stability']:.3f}), "
+            f"loop {r['time_loop']:.3f} s"
+        )
+
+
+class BoundsSampler:
+    """Observer: the time, the minimum and maximum temperature, the energy ``sum_i V_i
+    T_i`` and the count of non-finite values over all particles, at the start, every
+    ``every`` steps and at the end (one collective each; for long runs that must stay
+    bounded); a non-finite value ends the run there."""
+
+    def __init__(self, every: int):
+        self.every = int(every)
+        self.history = {"t": [], "min": [], "max": [], "energy": [], "nonfinite": []}
+
+    def start(self, sim):
+        self._sample(sim)
+
+    def after_step(self, sim, row):
+        if sim.step_index % self.every == 0 or sim.step_index == sim.steps:
+            self._sample(sim)
+            if self.history["nonfinite"][-1]:
+                sim.stopped = True
+
+    def _sample(self, sim):
+        n = sim.particles.n_owned
+        own = sim.field[:n]
+        finite = np.isfinite(own)
+        volume = sim.particles.volume
+        sums, maxs = sim.comm.sum_and_max(
+            [float(np.dot(volume[:n][finite], own[finite])), float(n - np.count_nonzero(finite))],
+            [-float(own[finite].min(initial=np.inf)), float(own[finite].max(initial=-np.inf))])
+        for key, value in zip(("t", "min", "max", "energy", "nonfinite"),
+                              (sim.t, -float(maxs[0]), float(maxs[1]), float(sums[0]),
+                               int(sums[1]))):
+            self.history[key].append(value)
 
 
 def run(config: GaussianPulse, comm, keep_field: bool = False, bounds_every: int = 0) -> dict:
-    """Run one case on ``comm``; every rank returns the same result dict.
+    """Run one pulse on ``comm``; every rank returns the same result dict.
 
     With ``keep_field`` the result also holds ``gid``, ``temperature`` and ``on_face``
-    (the fixed layer) of this rank's owned particles. With ``bounds_every = m > 0`` it holds ``history``: the time,
-    the minimum and maximum temperature, the energy ``sum_i V_i T_i`` and the count of
-    non-finite values over all particles, at the start, every ``m`` steps and at the end
-    (one collective each; for long runs that must stay bounded); a non-finite value
-    ends the run there (``steps`` and ``t_end`` say where).
+    (the fixed layer) of this rank's owned particles. With ``bounds_every = m > 0`` it
+    holds ``history`` (:class:`BoundsSampler`); a non-finite value ends the run there
+    (``steps`` and ``t_end`` say where).
     """
-    clock = comm.wtime
-    comm.barrier()
-    t_start = clock()
-    particles, halo, operator, marks = setup(config, comm)
-    t_lattice, t_neighbors, t_weights = marks["lattice"], marks["neighbors"], marks["weights"]
-    # are there one-sided rows at all, and which scheme do they get?
-    one_sided = (config.scheme if config.boundary_rows == "scheme" and any_cut_support(
-        SUPPORT_FACTOR * config.h_over_dx, 1.0, ARRANGEMENTS[config.arrangement]) else None)
-    warning = untreated_modes(config.scheme, config.kernel, config.h_over_dx,
-                              "lattice" if config.arrangement == "regular" else "jittered",
-                              config.stabilise, one_sided)
-    if warning and comm.is_root:  # the same on every rank: say it once
-        logger(comm).warning(warning)
-    updated = ~particles.on_face[: particles.n_owned]
-    stability, problem = spectrum.stable_chi(
-        operator, halo, comm, particles.gid, config, config.dx,
-        f"this operator ({config.scheme}, {config.kernel}, h = {config.h_over_dx} dx, "
-        f"{config.arrangement}, boundary rows {config.boundary_rows})")
-    if problem:
-        raise UnstableStep(problem)
-    t_stability = clock()
-
-    field = exact(particles.positions, config.t0, config.alpha)
-    steps, dt = plan_steps(config.t0, config.tf, diffusion_time_step(
-        stability["chi"], config.dx, config.alpha))
-    integrator = make_integrator(config.integrator, particles.n_owned, particles.n_local,
-                                 stability["stages"] or 0)
-    rate = Conduction(operator, halo, config.alpha)
-    comm.barrier()
-    t_loop = clock()
-    t = config.t0
-    n = particles.n_owned
-    history = {"t": [], "min": [], "max": [], "energy": [], "nonfinite": []}
-
-    def sample():
-        for key, value in zip(("t", "min", "max", "energy", "nonfinite"),
-                              (t, *_bounds(field, particles.volume, n, comm))):
-            history[key].append(value)
-
-    if bounds_every:
-        sample()
-    taken = 0
-    for k in range(steps):
-        integrator.step(field, t, dt, rate)
-        taken = k + 1
-        t = config.t0 + taken * dt
-        if bounds_every and (taken % bounds_every == 0 or taken == steps):
-            sample()
-            if history["nonfinite"][-1]:
-                break
-    comm.barrier()
-    t_end = clock()
-
-    own = slice(0, particles.n_owned)
-    error = (field[own] - exact(particles.positions[own], config.tf, config.alpha))[updated]
-    count = comm.sum(int(error.size))
-    summary = operator.summary()
-    result = {
-        **asdict(config),
-        "particles": comm.sum(particles.n_owned),
-        "updated": count,
-        "ranks": comm.size,
-        "steps": taken,
-        "dt": dt,
-        "t_end": t,
-        "L2": math.sqrt(comm.sum(float(np.dot(error, error))) / count),
-        "Linf": comm.max(float(np.abs(error).max(initial=0.0))),
-        "nnz": comm.sum(summary["nnz"]),
-        "memory_operator": comm.sum(sum(a.nbytes for a in (
-            operator.ptr, operator.end, operator.col, operator.val, operator.template))),
-        "memory_neighbors": comm.sum(marks["neighbor_bytes"]),
-        "fallback": comm.sum(summary["fallback"]),
-        "cond_max": comm.max(summary["cond_max"]),
-        "conditioning": conditioning(operator, comm),
-        "boundary_rows_pse": comm.sum(int(np.count_nonzero(operator.surface))),
-        "blend": operator.blend,
-        "blend_scheme": operator.blend_scheme,
-        "stability": stability,
-        "time_lattice": comm.max(t_lattice - t_start),
-        "time_neighbors": comm.max(t_neighbors - t_lattice),
-        "time_weights": comm.max(t_weights - t_neighbors),
-        "time_stability": comm.max(t_stability - t_weights),
-        "time_setup": comm.max(t_stability - t_start),
-        "time_loop": comm.max(t_end - t_loop),
-    }
-    if bounds_every:
-        result["history"] = history
-    if keep_field:
-        result["gid"] = particles.gid[own].copy()
-        result["temperature"] = field[own].copy()
-        result["on_face"] = particles.on_face[own].copy()
+    sampler = [BoundsSampler(bounds_every)] if bounds_every else []
+    result = base.run(config, comm, keep_fields=keep_field, observers=sampler)
+    if sampler:
+        result["history"] = sampler[0].history
     return result
-
-

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from psph import checks, labels
-from psph.kernels import SUPPORT_FACTOR, kernel_id
+from psph.effects.base import Source, register
 
 PROFILES = ("as_printed", "normalised", "uniform")
 NORMAL_FACTORS = ("nz", "none")
@@ -80,6 +80,21 @@ class LaserParams:
         checks.choice(s, "absorbers", self.absorbers, ABSORBERS)
         checks.choice(s, "normals", self.normals, NORMALS)
 
+    def check_scene(self, config) -> None:
+        """The beam must hit the top face and be on before the run ends."""
+        d = config.domain
+        if not (abs(self.offset_x) <= d.lx / 2 and abs(self.offset_y) <= d.ly / 2):
+            raise ValueError(
+                f"effects.laser.offset_x, offset_y = ({self.offset_x!r}, {self.offset_y!r}) m "
+                f"put the beam axis off the top face; they must lie within +-lx/2 = "
+                f"+-{d.lx / 2!r} and +-ly/2 = +-{d.ly / 2!r}"
+            )
+        if self.start >= config.time.end:
+            raise ValueError(
+                f"effects.laser.start = {self.start!r} s is not before time.end = "
+                f"{config.time.end!r} s: the pulse would never be on"
+            )
+
     @property
     def peak_intensity(self) -> float:
         """``I(0)`` in W/m^2 for the chosen profile."""
@@ -87,29 +102,34 @@ class LaserParams:
         return 2.0 * base if self.profile == "normalised" else base
 
 
-class Laser:
+@register
+class Laser(Source):
     """Surface heating by the beam on the absorbing particles."""
 
     name = "laser"
-    kind = "source"
     ledger = "absorbed"
     Params = LaserParams
+    reads = ("label", "position")
+    halo = ("label",)  # the void normals near a rank cut see the neighbour's labels
 
-    def __init__(self, params: LaserParams, sim):
-        self.params = params
-        self.sim = sim
-        lattice = sim.lattice
+    @classmethod
+    def check_scene(cls, params, config) -> None:
+        params.check_scene(config)
+
+    def __init__(self, params: LaserParams, context):
+        super().__init__(params, context)
+        ctx = context
+        lattice = ctx.lattice
         self.axis_x = 0.5 * (lattice.lo[0] + lattice.hi[0]) + params.offset_x
         self.axis_y = 0.5 * (lattice.lo[1] + lattice.hi[1]) + params.offset_y
-        n = sim.particles.n_owned
-        fractions = lattice.boundary_fractions(sim.particles.gid[:n])
+        n = ctx.n_owned
+        fractions = lattice.boundary_fractions(ctx.particles.gid[:n])
         self.column_area = lattice.dx**2 * fractions[:, 0] * fractions[:, 1]
         self.index = np.zeros(0, dtype=np.int64)
         self.rate = np.zeros(0)
         self.power = 0.0
         self.normal_z = np.zeros(0)
-        self.grid = labels.LabelGrid(sim.ijk)
-        self.offsets = labels.lattice_offsets(sim.operator.h * SUPPORT_FACTOR / lattice.dx)
+        self.void = labels.VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel)
         self._normal_z = np.full(n, np.nan)
         self.refresh()
 
@@ -128,12 +148,12 @@ class Laser:
         label change since the last refresh; only their normals are recomputed (a
         normal depends only on the labels in its support). None recomputes all.
         """
-        sim = self.sim
-        n = sim.particles.n_owned
-        label = sim.label
+        ctx = self.context
+        n = ctx.n_owned
+        label = ctx.label
         if self.params.absorbers == "exposed":
-            nx, ny, _ = sim.lattice.counts
-            rows = labels.column_tops(sim.ijk, label, n, nx, ny)
+            nx, ny, _ = ctx.lattice.counts
+            rows = labels.column_tops(ctx.ijk, label, n, nx, ny)
             rows = rows[labels.is_surface(label[rows])]
         else:
             rows = np.flatnonzero(labels.is_surface(label[:n]))
@@ -148,28 +168,29 @@ class Laser:
         keep = nz > 0.0
         rows, nz = rows[keep], nz[keep]
         factor = nz if self.params.normal_factor == "nz" else np.ones_like(nz)
-        power = factor * self.intensity(sim.particles.positions[rows]) * self.column_area[rows]
+        power = factor * self.intensity(ctx.particles.positions[rows]) * self.column_area[rows]
         self.index = rows
         self.normal_z = nz
-        self.rate = power / sim.heat_capacity[rows]
+        self.rate = power / ctx.heat_capacity[rows]
         self.power = float(np.sum(power))
 
     def normals(self, rows) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
-        sim = self.sim
+        ctx = self.context
         if self.params.normals == "labels":
-            return labels.normals(sim.particles, sim.operator, sim.label, rows, sim.kernel)
-        out = np.zeros((len(rows), 4))
-        labels.void_normals(sim.ijk, np.asarray(rows, dtype=np.int64),
-                            self.grid.update(sim.label), self.grid.origin,
-                            np.array(sim.lattice.counts, dtype=np.int64), self.offsets,
-                            sim.lattice.dx, sim.operator.h, kernel_id(sim.kernel), out)
-        return out
+            return labels.normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
+        return self.void(ctx.label, rows)
 
     def on(self, t) -> bool:
         return self.params.start <= t < self.params.end
 
-    def add_rate(self, field, t, out) -> float:
+    def max_heating_rate(self, t) -> float:
+        dt = self.context.dt
+        if not (self.on(t) or self.on(t + 0.5 * dt) or self.on(t + dt)) or not self.rate.size:
+            return 0.0
+        return float(self.rate.max())
+
+    def add_rate(self, temperature, t, out) -> float:
         if not self.on(t):
             return 0.0
         out[self.index] += self.rate

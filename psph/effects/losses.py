@@ -15,29 +15,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from psph import checks, labels
+from psph.effects.base import Source, register
 
 
-class _SurfaceLoss:
-    kind = "source"
+class _SurfaceLoss(Source):
     ledger = "lost"
+    reads = ("temperature", "label")
 
-    def __init__(self, params, sim):
-        self.params = params
-        self.sim = sim
-        n = sim.particles.n_owned
-        self.box_area = sim.lattice.face_areas(sim.particles.gid[:n])
+    def __init__(self, params, context):
+        super().__init__(params, context)
+        n = context.n_owned
+        self.box_area = context.lattice.face_areas(context.particles.gid[:n])
         self.refresh()
 
     def refresh(self, changed=None):
-        sim = self.sim
-        n = sim.particles.n_owned
-        self.index = np.flatnonzero(labels.is_surface(sim.label[:n]))
+        ctx = self.context
+        self.index = np.flatnonzero(labels.is_surface(ctx.label[: ctx.n_owned]))
         area = self.box_area[self.index]
-        self.area = np.where(area > 0.0, area, sim.lattice.dx**2)
-        self.per_kelvin = self.area / sim.heat_capacity[self.index]
+        self.area = np.where(area > 0.0, area, ctx.lattice.dx**2)
+        self.per_kelvin = self.area / ctx.heat_capacity[self.index]
 
-    def add_rate(self, field, t, out) -> float:
-        flux = self.flux(field[self.index])
+    def add_rate(self, temperature, t, out) -> float:
+        flux = self.flux(temperature[self.index])
         out[self.index] -= flux * self.per_kelvin
         return float(np.dot(flux, self.area))
 
@@ -54,6 +53,7 @@ class ConvectionParams:
         checks.temperature("effects.convection", self, "ambient")
 
 
+@register
 class Convection(_SurfaceLoss):
     name = "convection"
     Params = ConvectionParams
@@ -76,6 +76,7 @@ class RadiationParams:
         checks.temperature("effects.radiation", self, "ambient")
 
 
+@register
 class Radiation(_SurfaceLoss):
     name = "radiation"
     Params = RadiationParams

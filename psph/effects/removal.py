@@ -3,10 +3,12 @@
 After every step: particles with ``T >= T_m`` melt and are deleted; their neighbours
 become surface particles (seed section 3.2). Under MPI every rank marks its ghosts
 molten too, from their current fields and labels (the same test on the same values as
-their owners), then the new labels go through the halo, so a particle next to a molten
-particle on another rank becomes surface in the same step, and every rank rebuilds the
-rows that saw a molten particle. Each removed particle carries its energy
-``rho c_p V (T - T_0)`` out of the stored energy into the ledger's "removed" account.
+their owners), so a particle next to a molten particle on another rank becomes surface
+in the same step, and every rank rebuilds the rows that saw a molten particle; the new
+labels then go through the halo (the step exchanges them: ``writes`` and ``halo``).
+Each removed particle carries its energy ``rho c_p V (T - T_0)`` out of the stored
+energy into the ledger's "removed" account; the time it went is kept
+(``removed_time``, an output field).
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ import numpy as np
 from numba import njit
 
 from psph import checks, labels
+from psph.csr import concatenated_ranges
+from psph.effects.base import Update, register
 from psph.labels import REMOVED
-from psph.operator import concatenated_ranges
 
 
 @dataclass(frozen=True)
@@ -31,36 +34,42 @@ class RemovalParams:
         checks.choice("effects.removal", "candidates", self.candidates, labels.CANDIDATE_RULES)
 
 
-class Removal:
+@register
+class Removal(Update):
     name = "removal"
-    kind = "update"
     Params = RemovalParams
+    reads = ("temperature", "label")
+    writes = ("label", "operator")
+    halo = ("temperature", "label")  # ghosts are marked molten from their own values
 
-    def __init__(self, params: RemovalParams, sim):
-        self.params = params
-        self.sim = sim
-        self.molten = np.zeros(sim.particles.n_local, dtype=np.uint8)
+    def __init__(self, params: RemovalParams, context):
+        super().__init__(params, context)
+        ctx = context
+        n, n_local = ctx.n_owned, ctx.particles.n_local
+        self.molten = np.zeros(n_local, dtype=np.uint8)
         self.nearest = params.candidates == "nearest"
-        # rows whose support lost a particle: assembled with the surface scheme (stable
-        # PSE by default) instead of the interior scheme, see numerics.truncated_rows
-        self.truncated = np.zeros(sim.particles.n_owned, dtype=np.bool_)
-        self.truncate_to_surface = sim.config.numerics.truncated_rows == "surface_scheme"
-        self._ghost_rows = self._ghost_to_rows(sim.operator, sim.particles.n_owned,
-                                               sim.particles.n_local)
-        self._affected = np.zeros(sim.particles.n_owned, dtype=np.bool_)
-        self.labels_changed()
+        self.removed_time = np.full(n, np.nan)
+        self._ghost_rows = self._ghost_to_rows(ctx.operator, n, n_local)
+        self._affected = np.zeros(n, dtype=np.bool_)
+        self.alive = ctx.label != labels.REMOVED
 
-    def labels_changed(self):
-        """Re-derive the live mask after the labels were set from outside (a restart)."""
-        self.alive = self.sim.label != labels.REMOVED
+    def state(self) -> dict:
+        return {"removed_time": self.removed_time}
+
+    def restore(self, state: dict) -> None:
+        self.removed_time[:] = state["removed_time"]
+        self.alive = self.context.label != labels.REMOVED  # the labels were restored first
+
+    def output_fields(self) -> dict:
+        return {"removed_time": self.removed_time}
 
     def _rows_to_check(self, gone, ghosts):
         """Owned rows that may see a molten particle: the neighbours of the owned molten
         ones ``gone`` (neighbour lists are symmetric), plus the owned rows that list one
         of the molten ``ghosts`` (numbered from 0 at the first ghost; from the set-up's
         ghost-to-row map, a superset of the current lists)."""
-        op = self.sim.operator
-        rows = labels.neighbours_of(op.ptr, op.end, op.col, gone, self.sim.particles.n_owned)
+        op = self.context.operator
+        rows = labels.neighbours_of(op.ptr, op.end, op.col, gone, self.context.n_owned)
         if ghosts.size == 0:
             return rows
         ptr, owners = self._ghost_rows
@@ -83,11 +92,13 @@ class Removal:
         """Step 1 on this rank: mark the molten particles, owned and ghost (the ghosts'
         fields and labels are current, so every rank sees the same flags without an
         exchange); return the owned ones' count and energy, for the step's sum."""
-        sim = self.sim
-        n = sim.particles.n_owned
-        self.gone = _mark_molten(field, sim.label, sim.melting_temperature, n, self.molten)
+        ctx = self.context
+        material = ctx.material
+        self.gone = _mark_molten(field, ctx.label, material.melting_temperature, ctx.n_owned,
+                                 self.molten)
         gone = self.gone
-        energy = float(np.dot(sim.heat_capacity[gone], field[gone] - sim.initial_temperature))
+        energy = float(np.dot(ctx.heat_capacity[gone],
+                              field[gone] - material.initial_temperature))
         return [float(gone.size), energy]
 
     def after_step(self, field, t, totals) -> int:
@@ -96,33 +107,27 @@ class Removal:
         count, energy = totals
         if count == 0:
             return 0
-        sim = self.sim
-        n = sim.particles.n_owned
-        label = sim.label
+        ctx = self.context
+        n = ctx.n_owned
+        label = ctx.label
         molten = self.molten
         gone = self.gone
-        sim.ledger.removed += float(energy)
-        op = sim.operator
+        ctx.ledger.removed += float(energy)
+        op = ctx.operator
         ghosts = np.flatnonzero(molten[n:])
         check = self._rows_to_check(gone, ghosts)
         affected = self._affected  # all False between calls
-        labels.mark_candidates(op.ptr, op.end, op.col, check, molten, label, sim.ijk,
+        labels.mark_candidates(op.ptr, op.end, op.col, check, molten, label, ctx.ijk,
                                self.nearest, affected)
         hit = check[affected[check]]
         affected[hit] = False
         label[gone] = labels.REMOVED
-        sim.removed_time[gone] = t
-        sim.removed_temperature[gone] = field[gone]
-        sim.halo.update(label)
+        self.removed_time[gone] = t
         self.alive[gone] = False
         self.alive[n + ghosts] = False
         rows = np.union1d(hit, gone)
-        sim.changed[rows] = True  # for the sources' refresh
-        if self.truncate_to_surface:
-            self.truncated[hit] = True
-        op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, self.alive,
-                        sim.surface_flags(rows, self.truncated))
-        sim.rebuilt_rows_bound(op.stability_bound(rows))
+        ctx.changed[rows] = True  # for the sources' refresh
+        ctx.rebuild_rows(rows, self.alive, cut=hit)
         return int(count)
 
 

@@ -5,6 +5,10 @@ particles into one contiguous block of rows (rank order), with
 
 - ``position`` (N, 3), ``temperature`` (N,), ``label`` (N,), ``rank`` (N,), ``gid`` (N,),
   ``connectivity`` (N, 1) (the row index, for XDMF's Polyvertex topology);
+- with ``output.all_particles = true``, every particle, removed ones included, in the
+  same order in every snapshot, and ``live`` (N,) (1: live, 0: removed), so readers
+  that take the points of the first snapshot only (meshio's ``TimeSeriesReader``) get
+  point data that matches them;
 - ``removed/gid``, ``removed/position``, ``removed/time``: every particle removed so far;
 - attributes ``time``, ``step``, ``particles``, ``removed``.
 
@@ -24,8 +28,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from psph import labels
-
 MAX_BYTES_PER_CALL = 1 << 30
 
 
@@ -33,47 +35,40 @@ def snapshot_path(directory, step: int) -> Path:
     return Path(directory) / "fields" / f"step_{step:06d}.h5"
 
 
-def write_snapshot(directory, comm, sim) -> dict:
-    """Write the live and removed particles of ``sim`` at its current step (collective).
+def write_snapshot(path, comm, attrs: dict, particles: dict, removed: dict) -> dict:
+    """Write one snapshot to ``path`` (collective): ``attrs`` (the same on every rank),
+    the owned ``particles`` of this rank (``position``, ``temperature``, ``label``,
+    ``gid``, and optionally ``live``) and the ``removed`` ones (``gid``, ``position``,
+    ``time``). Each rank's rows go after the lower ranks'; a ``rank`` and a
+    ``connectivity`` dataset (for XDMF's Polyvertex topology) are added.
 
-    Returns ``{"path", "time", "step", "particles", "removed"}`` (the same on every rank).
+    Returns ``{"path", "particles", "removed", **attrs}`` (the same on every rank).
     """
-    n = sim.particles.n_owned
-    label = sim.label[:n]
-    live = np.flatnonzero(label != labels.REMOVED)
-    gone = np.flatnonzero(label == labels.REMOVED)
-    counts = np.array(comm.allgather((live.size, gone.size)), dtype=np.int64)
-    live_start = int(counts[: comm.rank, 0].sum())
+    n_mine = len(particles["gid"])
+    n_gone = len(removed["gid"])
+    counts = np.array(comm.allgather((n_mine, n_gone)), dtype=np.int64)
+    start = int(counts[: comm.rank, 0].sum())
     gone_start = int(counts[: comm.rank, 1].sum())
-    n_live, n_gone = (int(v) for v in counts.sum(axis=0))
-    path = snapshot_path(directory, sim.step_index)
+    total, total_gone = (int(v) for v in counts.sum(axis=0))
+    path = Path(path)
     if comm.is_root:
         path.parent.mkdir(parents=True, exist_ok=True)
     comm.barrier()
-    gid = sim.particles.gid[:n]
-    pos = sim.particles.positions[:n]
+    blocks = {name: (values, total, start) for name, values in particles.items()}
+    blocks["rank"] = (np.full(n_mine, comm.rank, dtype=np.int32), total, start)
+    blocks["connectivity"] = (np.arange(start, start + n_mine, dtype=np.int64).reshape(-1, 1),
+                              total, start)
+    for name, values in removed.items():
+        blocks[f"removed/{name}"] = (values, total_gone, gone_start)
+    summary = {**attrs, "particles": total, "removed": total_gone}
     with h5py.File(path, "w", driver="mpio", comm=comm.comm) as f:
-        for key, value in (("time", sim.t), ("step", sim.step_index), ("particles", n_live),
-                           ("removed", n_gone)):
+        for key, value in summary.items():
             f.attrs[key] = value
-        blocks = {
-            "position": (pos[live], n_live, live_start),
-            "temperature": (sim.field[:n][live], n_live, live_start),
-            "label": (label[live], n_live, live_start),
-            "rank": (np.full(live.size, comm.rank, dtype=np.int32), n_live, live_start),
-            "gid": (gid[live], n_live, live_start),
-            "connectivity": (np.arange(live_start, live_start + live.size, dtype=np.int64)
-                             .reshape(-1, 1), n_live, live_start),
-            "removed/gid": (gid[gone], n_gone, gone_start),
-            "removed/position": (pos[gone], n_gone, gone_start),
-            "removed/time": (sim.removed_time[gone], n_gone, gone_start),
-        }
-        for name, (data, total, start) in blocks.items():
+        for name, (data, rows, first) in blocks.items():
             data = np.ascontiguousarray(data)
-            dset = f.create_dataset(name, shape=(total,) + data.shape[1:], dtype=data.dtype)
-            write_rows(comm, dset, start, data)
-    return {"path": str(path), "time": sim.t, "step": sim.step_index, "particles": n_live,
-            "removed": n_gone}
+            dset = f.create_dataset(name, shape=(rows,) + data.shape[1:], dtype=data.dtype)
+            write_rows(comm, dset, first, data)
+    return {"path": str(path), **summary}
 
 
 def write_rows(comm, dset, start: int, data: np.ndarray):
@@ -108,7 +103,8 @@ def read_snapshot(path) -> dict:
     """A snapshot's datasets and attributes (serial read), sorted by global id; the
     removed particles' datasets are under ``"removed_particles"``."""
     with h5py.File(path, "r") as f:
-        out = {k: f[k][()] for k in ("position", "temperature", "label", "rank", "gid")}
+        out = {k: f[k][()] for k in ("position", "temperature", "label", "rank", "gid", "live")
+               if k in f}
         removed = {k: f["removed"][k][()] for k in ("gid", "position", "time")}
         attrs = dict(f.attrs)
     order = np.argsort(out["gid"], kind="stable")

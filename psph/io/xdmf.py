@@ -13,12 +13,16 @@ import os
 from pathlib import Path
 
 _ATTRIBUTES = (("temperature", "Float", 8), ("label", "Char", 1), ("rank", "Int", 4),
-               ("gid", "Int", 8))
+               ("gid", "Int", 8), ("live", "Char", 1))
+
+
+_DEFAULT = ("temperature", "label", "rank", "gid")
 
 
 def write_xdmf(path, snapshots) -> None:
     """Write ``path`` (atomically) for ``snapshots``: dicts with ``path``, ``time``,
-    ``particles`` (file paths are written relative to the XDMF file)."""
+    ``step``, ``particles`` and ``datasets`` (the node attributes the file holds; file
+    paths are written relative to the XDMF file)."""
     path = Path(path)
     grids = []
     for snap in snapshots:
@@ -29,7 +33,7 @@ def write_xdmf(path, snapshots) -> None:
             f'          <DataItem Dimensions="{n}" NumberType="{kind}" Precision="{size}" '
             f'Format="HDF">{h5}:/{name}</DataItem>\n'
             f"        </Attribute>\n"
-            for name, kind, size in _ATTRIBUTES
+            for name, kind, size in _ATTRIBUTES if name in snap.get("datasets", _DEFAULT)
         )
         grids.append(
             f'      <Grid Name="step_{snap["step"]}" GridType="Uniform">\n'

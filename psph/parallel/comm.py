@@ -1,22 +1,38 @@
 """The one object that owns the MPI communicator.
 
 Everything else in psph talks to MPI through a :class:`Communicator`, so the rest of
-the code never imports mpi4py, and a test can swap in a sub-communicator.
+the code never imports mpi4py, and a test can swap in a sub-communicator. mpi4py (and
+with it MPI) is imported only when the first communicator is made, so ``import psph``
+starts no MPI.
+
+Every communicator keeps :attr:`Communicator.timers`: the seconds this rank spent in
+point-to-point exchanges (``"halo"``) and in collectives (``"reductions"``), waits for
+slower ranks included.
 """
 
 from __future__ import annotations
 
+import time
+from collections import defaultdict
+
 import numpy as np
-from mpi4py import MPI
+
+
+def _mpi():
+    from mpi4py import MPI
+
+    return MPI
 
 
 class Communicator:
     """A thin wrapper of an mpi4py communicator with the collectives psph uses."""
 
     def __init__(self, comm=None):
+        self.mpi = MPI = _mpi()
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.rank = self.comm.Get_rank()
         self.size = self.comm.Get_size()
+        self.timers = defaultdict(float)
 
     @property
     def is_root(self) -> bool:
@@ -24,37 +40,41 @@ class Communicator:
 
     # --- reductions -----------------------------------------------------------------
     def sum(self, value):
-        return self.comm.allreduce(value, op=MPI.SUM)
+        return self.comm.allreduce(value, op=self.mpi.SUM)
 
     def max(self, value):
-        return self.comm.allreduce(value, op=MPI.MAX)
+        return self.comm.allreduce(value, op=self.mpi.MAX)
 
     def min(self, value):
-        return self.comm.allreduce(value, op=MPI.MIN)
+        return self.comm.allreduce(value, op=self.mpi.MIN)
 
     def sum_array(self, values) -> np.ndarray:
         """Element-wise sum of a float64 vector over ranks (one Allreduce)."""
+        t0 = time.perf_counter()
         values = np.ascontiguousarray(values, dtype=np.float64)
         out = np.empty_like(values)
-        self.comm.Allreduce(values, out, op=MPI.SUM)
+        self.comm.Allreduce(values, out, op=self.mpi.SUM)
+        self.timers["reductions"] += time.perf_counter() - t0
         return out
 
     def sum_and_max(self, sums, maxs) -> tuple[np.ndarray, np.ndarray]:
         """Element-wise sums of ``sums`` and maxima of ``maxs`` over ranks, in one
         collective (an Allgather, reduced locally in rank order, so every rank gets
         the same bits)."""
+        t0 = time.perf_counter()
         sums = np.asarray(sums, dtype=np.float64)
         local = np.concatenate([sums, np.asarray(maxs, dtype=np.float64)])
         every = np.empty((self.size, local.size))
         self.comm.Allgather(local, every)
+        self.timers["reductions"] += time.perf_counter() - t0
         return every[:, : sums.size].sum(axis=0), every[:, sums.size :].max(axis=0)
 
     def all(self, flag: bool) -> bool:
         """True on every rank when ``flag`` is true on every rank."""
-        return bool(self.comm.allreduce(bool(flag), op=MPI.LAND))
+        return bool(self.comm.allreduce(bool(flag), op=self.mpi.LAND))
 
     def any(self, flag: bool) -> bool:
-        return bool(self.comm.allreduce(bool(flag), op=MPI.LOR))
+        return bool(self.comm.allreduce(bool(flag), op=self.mpi.LOR))
 
     def bcast(self, obj, root=0):
         return self.comm.bcast(obj, root=root)
@@ -70,9 +90,6 @@ class Communicator:
 
     def abort(self, code=1):
         self.comm.Abort(code)
-
-    def wtime(self) -> float:
-        return MPI.Wtime()
 
     def gather_by_gid(self, gid, values, root=0):
         """Gather owned ``values`` from every rank to ``root``, sorted by global id.
@@ -93,13 +110,23 @@ class Communicator:
 
         Buffers are contiguous numpy arrays; messages between two ranks keep their order.
         """
+        t0 = time.perf_counter()
         requests = [self.comm.Irecv(buf, source=peer, tag=tag) for peer, buf in recvs.items()]
         requests += [self.comm.Isend(buf, dest=peer, tag=tag) for peer, buf in sends.items()]
-        MPI.Request.Waitall(requests)
+        self.mpi.Request.Waitall(requests)
+        self.timers["halo"] += time.perf_counter() - t0
 
     def split(self, color, key=None):
         """A sub-communicator (for tests that run on part of the world)."""
         return Communicator(self.comm.Split(color, self.rank if key is None else key))
+
+    def ranks_per_node(self) -> int:
+        """The most ranks of this communicator that share one node's memory (collective)."""
+        node = self.comm.Split_type(self.mpi.COMM_TYPE_SHARED)
+        try:
+            return self.max(node.Get_size())
+        finally:
+            node.Free()
 
 
 _WORLD = None

@@ -2,7 +2,9 @@
 
 Every scheme is linear in the differences ``T_j - T_i``, so it reduces to weights
 ``w_ij`` over the CSR neighbour lists: ``lap T_i = sum_j w_ij (T_j - T_i)``. The weights
-depend only on positions and volumes and are assembled once, at setup.
+depend only on positions and volumes and are assembled once, at setup
+(:func:`psph.schemes.assemble.assemble_weights`). This module holds only the names, so
+that reading a scene needs no compiled code.
 
 =======  ==================================  =================  ============
 scheme   module                              consistency        conservative
@@ -18,10 +20,6 @@ FMFS     :mod:`psph.schemes.fmfs`             second order       no
 
 from __future__ import annotations
 
-import numpy as np
-
-from psph.schemes import bsh, cspm, fmfs, pse, rkpm
-
 SCHEMES = ("BSH", "PSE", "RKPM", "CSPM", "ICSPM", "FMFS")
 """Legal scheme names."""
 
@@ -35,33 +33,3 @@ def scheme_name(name: str) -> str:
     if canonical not in SCHEMES:
         raise ValueError(f"unknown scheme {name!r}; choose one of {', '.join(SCHEMES)}")
     return canonical
-
-
-NO_MIRROR = (np.zeros(3), np.zeros(3))
-
-
-def assemble_weights(scheme, pos, vol, ptr, col, rows, h, kernel, pse_scale, w, cond,
-                     mirror=None):
-    """Fill ``w`` (aligned with ``col``) and ``cond`` for the given rows of ``scheme``.
-
-    ``cond`` gets the condition number of the row's correction matrices (1 for BSH and
-    PSE, ``inf`` where a matrix is singular). ``mirror = (lo, hi)`` makes the faces of
-    that box reflect (see :func:`psph.schemes.pse.assemble`): every scheme then sums
-    over the mirror images of the neighbours, and of the particle itself, in the faces
-    near the row, as if the cloud went on evenly across every face.
-    """
-    use = mirror is not None
-    lo, hi = (np.asarray(m, dtype=np.float64) for m in (mirror if use else NO_MIRROR))
-    if scheme == "BSH":
-        bsh.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, use, lo, hi)
-    elif scheme == "PSE":
-        pse.assemble(pos, vol, ptr, col, rows, h, pse_scale, w, cond, use, lo, hi)
-    elif scheme == "RKPM":
-        rkpm.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, use, lo, hi)
-    elif scheme in ("CSPM", "ICSPM"):
-        cspm.assemble(pos, vol, ptr, col, rows, h, kernel, scheme == "ICSPM", w, cond, use, lo,
-                      hi)
-    elif scheme == "FMFS":
-        fmfs.assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, use, lo, hi)
-    else:
-        raise ValueError(f"unknown scheme {scheme!r}; choose one of {', '.join(SCHEMES)}")

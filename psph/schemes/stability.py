@@ -50,6 +50,10 @@ import math
 
 import numpy as np
 
+from psph.lattice import Lattice
+from psph.neighbors import build_neighbor_list
+from psph.operator import assemble_operator
+
 MARGIN = 1.1
 
 ONE_SIDED_SCHEMES = ("CSPM", "ICSPM")
@@ -70,10 +74,6 @@ def _symbol_grid(points=25):
 
 def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.ndarray:
     """``S(k) dx^2`` of the interior lattice stencil of ``scheme`` at wavenumbers ``k dx``."""
-    from psph.lattice import Lattice
-    from psph.neighbors import build_neighbor_list
-    from psph.operator import assemble_operator
-
     m = int(math.ceil(2.0 * h_over_dx)) + 1
     lattice = Lattice((-m, -m, -m), (m, m, m), 1.0)
     positions, gid, _ = lattice.generate()
@@ -82,7 +82,7 @@ def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.nd
     rows = np.zeros(len(positions), dtype=np.bool_)
     rows[centre] = True
     op = assemble_operator(positions, np.ones(len(positions)), neighbors, scheme, kernel,
-                           h_over_dx, 1.0, active_rows=rows, stabilise=False)
+                           h_over_dx, 1.0, active_rows=rows)
     col, w = op.row(centre)
     k = _symbol_grid() if k is None else k
     return (np.cos(k @ positions[col].T) - 1.0) @ w

@@ -9,6 +9,7 @@ import numpy as np
 
 import psph
 from psph.io.hdf5 import read_snapshot
+from psph.labels import REMOVED
 from psph.parallel import world
 
 comm = world()
@@ -36,7 +37,7 @@ if comm.is_root:
                                     "removed": int(snap["removed"])})
     last = read_snapshot(sorted(glob.glob(f"{out}/fields/step_*.h5"))[-1])
     f = result["fields"]
-    alive = f["label"] != 3
+    alive = f["label"] != REMOVED
     report["final_matches"] = bool(
         np.array_equal(last["gid"], f["gid"][alive])
         and np.array_equal(last["temperature"], f["temperature"][alive])

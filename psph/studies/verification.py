@@ -13,25 +13,33 @@ from dataclasses import replace
 import numpy as np
 from scipy.special import erf, erfc
 
-from psph import effects, labels
+from psph import labels
 from psph import scene as scenes
-from psph.cases import sheet
+from psph.cases import base
+from psph.config.effects import Effects
+from psph.config.sheet import Sheet
+from psph.effects.base import parameter_classes
 
 
-def config(name="laser_27k", *overrides) -> sheet.Sheet:
+def config(name="laser_27k", *overrides) -> Sheet:
     """A shipped scene with overrides, writing no files."""
     return scenes.load(name, ['output.dir=""', *overrides]).config
 
 
-def only(cfg: sheet.Sheet, **named) -> sheet.Sheet:
+def only(cfg: Sheet, **named) -> Sheet:
     """``cfg`` with exactly the effects in ``named`` (name -> params, or True for the
     scene's own parameters, or their defaults if the scene has none)."""
     chosen = {}
     for name, params in named.items():
         chosen[name] = getattr(cfg.effects, name) if params is True else params
         if chosen[name] is None:
-            chosen[name] = effects.parameter_classes()[name]()
-    return replace(cfg, effects=sheet.Effects(**chosen))
+            chosen[name] = parameter_classes()[name]()
+    return replace(cfg, effects=Effects(**chosen))
+
+
+def simulation(cfg, comm):
+    """``(case, simulation)`` of a sheet configuration, set up (collective)."""
+    return base.prepare(cfg, comm)
 
 
 def ierfc_solution(depth, t, q, material):
@@ -49,7 +57,7 @@ def flat_plate(comm, dx, *overrides) -> dict:
     the stored energy with ``q * area * t``.
     """
     cfg = config("flat_plate", f"domain.dx={dx}", *overrides)
-    result = sheet.run(cfg, comm, keep_fields=True)
+    result = base.run(cfg, comm, keep_fields=True)
     s = result["summary"]
     out = {"dx": dx, "particles": s["particles"], "steps": s["steps"]}
     if comm.is_root:
@@ -66,15 +74,16 @@ def flat_plate(comm, dx, *overrides) -> dict:
 
 
 def laser_setup(comm, dx=2.5e-6, **laser) -> tuple:
-    """A thin sheet (lz = 10 um) with only the laser, set up but not run."""
+    """A thin sheet (lz = 10 um) with only the laser, set up but not run:
+    ``(config, case, simulation)``."""
     cfg = config("laser_27k", f"domain.dx={dx}", "domain.lz=10e-6", "numerics.scheme=PSE")
     cfg = only(cfg, laser=replace(cfg.effects.laser, **laser))
-    return cfg, sheet.Simulation(cfg, comm)
+    return (cfg, *simulation(cfg, comm))
 
 
 def absorbed_power(comm, dx=2.5e-6, **laser) -> dict:
     """Laser power on a flat top face against the analytic integral of ``q_s`` over it."""
-    cfg, sim = laser_setup(comm, dx, **laser)
+    cfg, case, sim = laser_setup(comm, dx, **laser)
     effect = sim.effects[0]
     r_b = cfg.effects.laser.beam_radius
     s2 = math.sqrt(2.0)
@@ -82,7 +91,7 @@ def absorbed_power(comm, dx=2.5e-6, **laser) -> dict:
              * erf(s2 * cfg.domain.lx / 2 / r_b) * erf(s2 * cfg.domain.ly / 2 / r_b))
     power = comm.sum(effect.power)
     absorbers = comm.sum(int(effect.index.size))
-    nx, ny, _ = sim.lattice.counts
+    nx, ny, _ = case.lattice.counts
     return {"dx": dx, "power": power, "exact": exact, "error": abs(power - exact) / exact,
             "absorbers": absorbers, "columns": nx * ny,
             "nominal": cfg.effects.laser.absorptivity * cfg.effects.laser.power}
@@ -94,7 +103,7 @@ def hot_box_loss(comm, temperature=1000.0) -> dict:
                  f"material.initial_temperature={temperature}", "numerics.scheme=PSE",
                  "time.end=1e-6")
     cfg = only(cfg, convection=True, radiation=True)
-    row = sheet.run(cfg, comm)["series"][0]
+    row = base.run(cfg, comm)["series"][0]
     d = cfg.domain
     area = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz)
     c, r = cfg.effects.convection, cfg.effects.radiation
@@ -106,10 +115,10 @@ def hot_box_loss(comm, temperature=1000.0) -> dict:
 
 def flat_face_normals(comm, dx=5e-6, method="void") -> np.ndarray:
     """``n_z`` of the top-face absorbers at least three particles from the face's edges."""
-    _, sim = laser_setup(comm, dx, normals=method)
+    _, case, sim = laser_setup(comm, dx, normals=method)
     effect = sim.effects[0]
-    ijk = sim.ijk[effect.index]
-    nx, ny, _ = sim.lattice.counts
+    ijk = case.ijk[effect.index]
+    nx, ny, _ = case.lattice.counts
     inner = (ijk[:, 0] > 2) & (ijk[:, 0] < nx - 3) & (ijk[:, 1] > 2) & (ijk[:, 1] < ny - 3)
     return effect.normal_z[inner]
 
@@ -124,7 +133,7 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     cfg = config("laser_27k", f"domain.dx={dx}", "domain.lx=100e-6", "domain.ly=100e-6",
                  "domain.lz=60e-6", "numerics.scheme=PSE")
     cfg = only(cfg, laser=replace(cfg.effects.laser, normals=method))
-    sim = sheet.Simulation(cfg, comm)
+    case, sim = simulation(cfg, comm)
     effect = sim.effects[0]
     p = sim.particles.positions
     n = sim.particles.n_owned
@@ -134,12 +143,12 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     inside = r < (p[:, 2] - 10e-6) * math.tan(a)
     op = sim.operator
     labels.mark_candidates(op.ptr, op.end, op.col, np.arange(n), inside.astype(np.uint8),
-                           sim.label, sim.ijk, True, np.zeros(n, dtype=np.bool_))
-    sim.label[inside] = labels.REMOVED
+                           case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
+    case.label[inside] = labels.REMOVED
     if method == "labels":
-        alive = sim.label != labels.REMOVED
+        alive = case.label != labels.REMOVED
         op.rebuild_rows(np.arange(n), p, sim.particles.volume, alive,
-                        labels.is_surface(sim.label[:n]))
+                        labels.is_surface(case.label[:n]))
     effect.refresh()
     rows = effect.index
     wall = (r[rows] > 10e-6) & (r[rows] < 35e-6)

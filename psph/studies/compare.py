@@ -6,11 +6,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from psph.cases import sheet
+from psph.cases.base import run
+from psph.config.sheet import Sheet
+from psph.labels import REMOVED
 from psph.parallel.decomposition import SlabDecomposition
 
 
-def beam_on_cut(config: sheet.Sheet, ranks: int) -> sheet.Sheet:
+def beam_on_cut(config: Sheet, ranks: int) -> Sheet:
     """``config`` with the beam axis moved onto the first cut between rank 0 and 1."""
     axis = config.parallel.slab_axis
     lattice = config.domain.lattice()
@@ -18,10 +20,10 @@ def beam_on_cut(config: sheet.Sheet, ranks: int) -> sheet.Sheet:
     centre = 0.5 * (lattice.lo[axis] + lattice.hi[axis])
     key = "offset_x" if axis == 0 else "offset_y"
     laser = replace(config.effects.laser, **{key: float(cut - centre)})
-    return replace(config, effects=replace(config.effects, laser=laser))
+    return replace(config, effects=config.effects.replace(laser=laser))
 
 
-def compare_with_one_rank(config: sheet.Sheet, comm) -> dict:
+def compare_with_one_rank(config: Sheet, comm) -> dict:
     """Run ``config`` on ``comm`` and on its rank 0 alone; every rank gets the report.
 
     The report has the largest temperature difference relative to the largest
@@ -29,9 +31,9 @@ def compare_with_one_rank(config: sheet.Sheet, comm) -> dict:
     exactly.
     """
     config = replace(config, output=replace(config.output, dir=""))
-    many = sheet.run(config, comm, keep_fields=True)
+    many = run(config, comm, keep_fields=True)
     alone = comm.split(0 if comm.rank == 0 else 1)
-    solo = sheet.run(config, alone, keep_fields=True) if comm.rank == 0 else None
+    solo = run(config, alone, keep_fields=True) if comm.rank == 0 else None
     report = None
     if comm.is_root:
         a, b = many["fields"], solo["fields"]
@@ -43,7 +45,7 @@ def compare_with_one_rank(config: sheet.Sheet, comm) -> dict:
         report = {
             "ranks": comm.size,
             "particles": int(a["gid"].size),
-            "removed": int(np.count_nonzero(b["label"] == 3)),
+            "removed": int(np.count_nonzero(b["label"] == REMOVED)),
             "same_gid": bool(np.array_equal(a["gid"], b["gid"])),
             "same_labels": bool(np.array_equal(a["label"], b["label"])),
             "same_removal_times": bool(np.array_equal(a["removed_time"], b["removed_time"],

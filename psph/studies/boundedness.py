@@ -31,8 +31,6 @@ Every check is over every sample of the whole run.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from psph.cases import gaussian_pulse
 
 LONG_TF = 3.0
@@ -46,13 +44,14 @@ def long_pulse(config: gaussian_pulse.GaussianPulse, comm, tf_long: float = LONG
     """The benchmark run of ``config`` (for its ``Linf``) and its run to ``tf_long``,
     with the sampled bounds (collective; the same dict on every rank)."""
     bench = gaussian_pulse.run(config, comm)
-    long = gaussian_pulse.run(replace(config, tf=tf_long), comm, bounds_every=SAMPLE_EVERY)
+    long = gaussian_pulse.run(config.with_values(tf=tf_long), comm, bounds_every=SAMPLE_EVERY)
     h = long["history"]
     e0, top, bottom = h["energy"][0], h["max"][0], h["min"][0]
+    num, lat = config.numerics, config.lattice
     return {
-        "scheme": config.scheme, "kernel": config.kernel, "h_over_dx": config.h_over_dx,
-        "dx": config.dx, "integrator": config.integrator, "arrangement": config.arrangement,
-        "treated": config.stabilise and config.boundary_rows == "PSE",
+        "scheme": num.scheme, "kernel": num.kernel, "h_over_dx": num.h_over_dx,
+        "dx": lat.dx, "integrator": num.integrator, "arrangement": lat.arrangement,
+        "treated": num.stabilise and num.boundary_rows == "PSE",
         "tf_long": tf_long, "steps": long["steps"], "chi": long["stability"]["chi"],
         "benchmark_Linf": bench["Linf"], "benchmark_L2": bench["L2"],
         "max0": top, "min0": bottom,

@@ -1,0 +1,151 @@
+"""What a case is, the registry of cases, and the one way every case runs.
+
+A case (:class:`Case`) says only what differs between problems: its plan for the
+set-up (the lattice, which rows are fixed or get the surface scheme), its initial
+field, its effects and checks, what a step reports, and what the run returns. The rest
+is shared: :func:`psph.setup.build`, :class:`psph.simulation.Simulation` and
+:func:`psph.driver.run_loop`. A case is also an observer of its own loop (its
+``finish`` computes the result), and a checkpoint component (``state`` /
+``restore``).
+
+:func:`register` ties a case class to its configuration class (:mod:`psph.config`);
+:func:`run` runs any registered configuration.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import ClassVar
+
+from psph.driver import run_loop
+from psph.errors import SetupError
+
+_CASES: dict[type, type] = {}
+
+
+def register(cls: type) -> type:
+    """Class decorator: ``cls`` runs configurations of ``cls.Config``."""
+    _CASES[cls.Config] = cls
+    return cls
+
+
+def case_class(config) -> type:
+    """The case class that runs ``config`` (by its configuration class)."""
+    try:
+        return _CASES[type(config)]
+    except KeyError:
+        names = ", ".join(c.case for c in _CASES)
+        raise TypeError(f"no case runs a {type(config).__name__}; cases: {names}") from None
+
+
+class Case:
+    """The base of every case. Subclasses set ``Config`` and implement
+    :meth:`simulation`, :meth:`finish` and :meth:`report`."""
+
+    Config: ClassVar[type]
+
+    def __init__(self, config, comm):
+        self.config = config
+        self.comm = comm
+        self.result = None
+
+    @property
+    def name(self) -> str:
+        return self.Config.case
+
+    @property
+    def out_dir(self) -> str:
+        """The output directory (``""``: none)."""
+        output = getattr(self.config, "output", None)
+        return output.dir if output is not None else ""
+
+    def simulation(self):
+        """Set up and return the :class:`psph.simulation.Simulation` (collective)."""
+        raise NotImplementedError
+
+    def observers(self, sim, keep_fields=False, progress=None) -> list:
+        """The observers of the run, in order, this case last (it computes the result)."""
+        return [self]
+
+    def after_restore(self, sim) -> None:
+        """Make derived data consistent after a checkpoint was restored."""
+
+    def state(self) -> dict:
+        return {}
+
+    def restore(self, state: dict) -> None:
+        pass
+
+    def check_summary(self, sim) -> str:
+        """One line for ``--check``: the set-up a run would have (collective)."""
+        raise NotImplementedError
+
+    def report(self, result: dict, scene_name: str) -> str:
+        """The run's result for a person (the command line prints it)."""
+        raise NotImplementedError
+
+    def json_result(self, result: dict) -> dict:
+        """What ``--json`` writes."""
+        return result
+
+
+def check_output_dir(path: str) -> str | None:
+    """Why ``output.dir = path`` cannot be written, or None if it can (creates nothing)."""
+    if not path:
+        return None
+    p = Path(path).absolute()
+    if p.exists() and not p.is_dir():
+        return f"output.dir = {path!r} exists and is not a directory"
+    parent = p
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"output.dir = {path!r} cannot be created: {str(parent)!r} is not a directory"
+    try:  # the only reliable test, also for root: write a probe file and remove it
+        fd, probe = tempfile.mkstemp(prefix=".psph-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return (f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable "
+                f"({exc.strerror})")
+    return None
+
+
+def prepare(config, comm):
+    """The case of ``config`` and its simulation, set up (collective)."""
+    case = case_class(config)(config, comm)
+    problem = comm.bcast(check_output_dir(case.out_dir) if comm.is_root else None)
+    if problem:
+        raise SetupError(problem)
+    return case, case.simulation()
+
+
+def execute(case, sim, keep_fields=False, progress=None, restart=None, observers=()) -> dict:
+    """Run a prepared case (:func:`prepare`) to its end; every rank returns its result.
+
+    ``restart``: a checkpoint directory to continue from (same number of ranks);
+    ``observers``: more observers of the loop, called before the case's own last one.
+    """
+    from psph.io import checkpoint
+
+    watchers = case.observers(sim, keep_fields=keep_fields, progress=progress)
+    watchers = [*watchers[:-1], *observers, watchers[-1]]  # the case stays last
+    parts = checkpoint.components(sim, case, watchers)
+    for watcher in watchers:
+        if hasattr(watcher, "bind"):
+            watcher.bind(parts)
+    if restart is not None:
+        state = checkpoint.read_state(restart)
+        checkpoint.restore(restart, sim.comm, parts, state)
+        case.after_restore(sim)
+    run_loop(sim, watchers)
+    return case.result
+
+
+def run(config, comm, keep_fields=False, progress=None, restart=None, observers=()) -> dict:
+    """Set up and run ``config`` on ``comm`` (:func:`prepare`, :func:`execute`)."""
+    case, sim = prepare(config, comm)
+    return execute(case, sim, keep_fields=keep_fields, progress=progress, restart=restart,
+                   observers=observers)

@@ -1,0 +1,130 @@
+"""The schema of case ``sheet``: a heated sheet with the effects the scene names (the
+seed's laser-drilling model among them; ``docs/scenes.md``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from psph import checks
+from psph.config.common import Numerics, Output, Parallel, Watchdog
+from psph.config.effects import Effects
+from psph.config.registry import register
+from psph.effects.base import registry
+from psph.lattice import Lattice
+from psph.parallel.decomposition import VOLUMES
+from psph.schemes import SCHEMES
+
+WALLS = ("mirror", "one_sided")
+TRUNCATED_ROWS = ("surface_scheme", "scheme")
+
+
+@dataclass(frozen=True)
+class Domain:
+    """``[domain]``: the sheet and its lattice spacing, in m (seed section 4.2)."""
+
+    dx: float
+    lx: float = 100e-6
+    ly: float = 200e-6
+    lz: float = 150e-6
+
+    def __post_init__(self):
+        checks.positive("domain", self, "dx", "lx", "ly", "lz")
+        try:
+            self.lattice()
+        except ValueError as exc:
+            raise ValueError(f"domain.{exc}") from None
+
+    def lattice(self) -> Lattice:
+        return Lattice((0.0, 0.0, 0.0), (self.lx, self.ly, self.lz), self.dx)
+
+
+@dataclass(frozen=True)
+class Material:
+    """``[material]``: stainless steel SS 316L (seed table 2), SI units."""
+
+    density: float = 7950.0  # kg/m^3
+    heat_capacity: float = 470.0  # J/(kg K)
+    conductivity: float = 20.0  # W/(m K)
+    initial_temperature: float = 300.0  # T_0, K
+    melting_temperature: float = 1723.0  # T_m, K
+
+    def __post_init__(self):
+        checks.positive("material", self, "density", "heat_capacity", "conductivity")
+        checks.temperature("material", self, "initial_temperature", "melting_temperature")
+        if not self.melting_temperature > self.initial_temperature:
+            raise ValueError(
+                f"material.melting_temperature = {self.melting_temperature!r} K must be above "
+                f"material.initial_temperature = {self.initial_temperature!r} K"
+            )
+
+    @property
+    def diffusivity(self) -> float:
+        return self.conductivity / (self.density * self.heat_capacity)
+
+
+@dataclass(frozen=True)
+class SheetNumerics(Numerics):
+    """``[numerics]`` of a sheet: the shared keys, and the surface treatment."""
+
+    surface_scheme: str = "PSE"  # wall and laser-surface rows (the seed's choice)
+    volumes: str = "cell"  # "cell": face particles carry the part of their cell in the box
+    walls: str = "mirror"  # box faces reflect (mirror images); "one_sided": they do not
+    truncated_rows: str = "surface_scheme"  # rows that lose a neighbour to removal: or "scheme"
+    template: bool = True  # bulk rows share one template row's weights (a faster product)
+
+    def __post_init__(self):
+        super().__post_init__()
+        s = "numerics"
+        object.__setattr__(self, "surface_scheme", str(self.surface_scheme).upper())
+        checks.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
+        checks.choice(s, "volumes", self.volumes, VOLUMES)
+        checks.choice(s, "walls", self.walls, WALLS)
+        checks.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
+        if self.walls == "mirror" and self.volumes != "cell":
+            raise ValueError(
+                f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "
+                f"carries half its cell, its image the other half), got {self.volumes!r}; "
+                f"use walls = 'one_sided' with volumes = {self.volumes!r}"
+            )
+
+
+@dataclass(frozen=True)
+class Time:
+    """``[time]``: the run goes from 0 to ``end`` (s); the last step lands on it."""
+
+    end: float = 150e-6
+
+    def __post_init__(self):
+        checks.positive("time", self, "end")
+
+
+@dataclass(frozen=True)
+class SheetParallel(Parallel):
+    """``[parallel]`` of a sheet: beam columns must stay on one rank, so x or y."""
+
+    AXES: ClassVar[tuple] = (0, 1)
+
+    slab_axis: int = 1
+
+
+@register
+@dataclass(frozen=True)
+class Sheet:
+    """A whole ``sheet`` scene."""
+
+    case: ClassVar[str] = "sheet"
+    shortcuts: ClassVar[dict] = {"dx": "domain.dx", "out": "output.dir"}
+
+    domain: Domain
+    material: Material = field(default_factory=Material)
+    numerics: SheetNumerics = field(default_factory=SheetNumerics)
+    time: Time = field(default_factory=Time)
+    effects: Effects = field(default_factory=Effects)
+    output: Output = field(default_factory=Output)
+    parallel: SheetParallel = field(default_factory=SheetParallel)
+    watchdog: Watchdog = field(default_factory=Watchdog)
+
+    def __post_init__(self):
+        for name, params in self.effects.named().items():
+            registry()[name].check_scene(params, self)

@@ -1,0 +1,157 @@
+"""Kernels on CSR rows with a used length, ``col[ptr[i]:end[i]]``, for the operator.
+
+A row can shrink in place (removed neighbours are dropped), so each row has its own end
+``end[i] <= ptr[i + 1]``. These functions gather, compact, scatter, match and multiply
+such rows; :mod:`psph.operator` puts them together.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+def concatenated_ranges(starts, stops):
+    """``concatenate([arange(a, b) for a, b in zip(starts, stops)])``, vectorised, with
+    the index of the range each element came from: ``(values, owner)``."""
+    lengths = np.asarray(stops) - np.asarray(starts)
+    first = np.cumsum(lengths) - lengths
+    values = np.repeat(np.asarray(starts) - first, lengths) + np.arange(int(lengths.sum()))
+    return values, np.repeat(np.arange(lengths.shape[0]), lengths)
+
+
+def row_slots(ptr, rows):
+    return concatenated_ranges(ptr[rows], ptr[rows + 1])[0]
+
+
+def compact(ptr, col, active_rows):
+    if active_rows.all():  # copies: rows shrink in place later, the caller's list must not
+        return ptr.copy(), col.copy()
+    lengths = np.diff(ptr) * active_rows
+    new_ptr = np.zeros_like(ptr)
+    np.cumsum(lengths, out=new_ptr[1:])
+    keep = np.repeat(active_rows, np.diff(ptr))
+    return new_ptr, np.ascontiguousarray(col[keep])
+
+
+@njit(cache=True)
+def compact_rows(ptr, end, col, rows, alive):
+    """Move the live columns of each row to its front (order kept) and shorten it."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        k = ptr[i]
+        for m in range(ptr[i], end[i]):
+            j = col[m]
+            if alive[j]:
+                col[k] = j
+                k += 1
+        end[i] = k
+
+
+def gather_rows(ptr, end, col, rows, n_rows):
+    """A CSR over all ``n_rows`` in which only ``rows`` are non-empty (for re-assembly)."""
+    lengths = np.zeros(n_rows, dtype=np.int64)
+    lengths[rows] = end[rows] - ptr[rows]
+    sub_ptr = np.zeros(n_rows + 1, dtype=np.int64)
+    np.cumsum(lengths, out=sub_ptr[1:])
+    sub_col = np.empty(int(sub_ptr[-1]), dtype=col.dtype)
+    copy_rows(ptr, col, sub_ptr, sub_col, rows)
+    return sub_ptr, sub_col
+
+
+@njit(cache=True)
+def copy_rows(ptr, col, sub_ptr, sub_col, rows):
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
+            sub_col[sub_ptr[i] + k] = col[ptr[i] + k]
+
+
+@njit(cache=True)
+def scatter_rows(sub_ptr, sub_val, ptr, val, rows):
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
+            val[ptr[i] + k] = sub_val[sub_ptr[i] + k]
+
+
+@njit(cache=True)
+def gershgorin(ptr, end, val, rows):
+    bound = 0.0
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        s = 0.0
+        a = 0.0
+        for k in range(ptr[i], end[i]):
+            s += val[k]
+            a += abs(val[k])
+        bound = max(bound, abs(s) + a)
+    return bound
+
+
+@njit(cache=True)
+def match_template(ptr, end, val, t, tolerance, regular):
+    m = t.shape[0]
+    for i in range(ptr.shape[0] - 1):
+        if end[i] - ptr[i] != m:
+            continue
+        k0 = ptr[i]
+        ok = True
+        for k in range(m):
+            if not abs(val[k0 + k] - t[k]) <= tolerance:
+                ok = False
+                break
+        if ok:
+            regular[i] = True
+            for k in range(m):
+                val[k0 + k] = t[k]
+
+
+@njit(cache=True)
+def product(ptr, end, col, val, regular, t, x, out, scale):
+    # Unsigned indices (col is viewed as uint32) spare every load a negative-index
+    # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
+    # sums break the add chain; their order depends only on the row's column order
+    # (global-id order), so results stay independent of the rank count. A regular row
+    # reads its weights from the template t (in cache) instead of val: the same values
+    # (use_template made them equal) into the same partial sums, so the same bits. The two
+    # loops stay separate: one loop over a weight array chosen per row was 5 to 10%
+    # slower (203k FMFS with template rows: 12.6 against 11.6 ms on 1 rank, 6.65 against
+    # 6.32 ms on 2).
+    one = np.uint64(1)
+    two = np.uint64(2)
+    three = np.uint64(3)
+    four = np.uint64(4)
+    zero = np.uint64(0)
+    for i in range(ptr.shape[0] - 1):
+        xi = x[i]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        k = np.uint64(ptr[i])
+        stop = np.uint64(end[i])
+        if regular[i]:
+            m = zero
+            while k + four <= stop:
+                s0 += t[m] * (x[col[k]] - xi)
+                s1 += t[m + one] * (x[col[k + one]] - xi)
+                s2 += t[m + two] * (x[col[k + two]] - xi)
+                s3 += t[m + three] * (x[col[k + three]] - xi)
+                k += four
+                m += four
+            while k < stop:
+                s0 += t[m] * (x[col[k]] - xi)
+                k += one
+                m += one
+        else:
+            while k + four <= stop:
+                s0 += val[k] * (x[col[k]] - xi)
+                s1 += val[k + one] * (x[col[k + one]] - xi)
+                s2 += val[k + two] * (x[col[k + two]] - xi)
+                s3 += val[k + three] * (x[col[k + three]] - xi)
+                k += four
+            while k < stop:
+                s0 += val[k] * (x[col[k]] - xi)
+                k += one
+        out[i] = scale * ((s0 + s1) + (s2 + s3))

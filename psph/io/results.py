@@ -1,0 +1,43 @@
+"""The result files of a run, written by the root rank: ``summary.json``,
+``fields.npz``, ``failure.json`` and ``fields_at_failure.npz``; and the peak memory of
+every rank, which the summary reports."""
+
+from __future__ import annotations
+
+import json
+import resource
+from pathlib import Path
+
+import numpy as np
+
+
+class OutputDirectory:
+    """Observer, first of a run's: creates the output directory when the run starts (not
+    before: bad input leaves nothing behind) and writes ``files`` (name -> JSON data)."""
+
+    def __init__(self, directory, comm, files: dict):
+        self.directory = Path(directory)
+        self.comm = comm
+        self.files = files
+
+    def start(self, sim):
+        if self.comm.is_root:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            for name, data in self.files.items():
+                (self.directory / name).write_text(json.dumps(data, indent=2))
+        self.comm.barrier()  # the directory exists on every rank's view before any writes
+
+
+def write_json(path, data) -> None:
+    path.write_text(json.dumps(data, indent=2, default=float))
+
+
+def write_fields(path, fields: dict) -> None:
+    np.savez(path, **fields)
+
+
+def peak_memory(comm) -> dict:
+    """Peak resident memory of every rank so far, in GB, and their sum (collective)."""
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    ranks = comm.allgather(kib * 1024 / 1e9)
+    return {"peak_rss_gb": [round(r, 3) for r in ranks], "total_gb": round(sum(ranks), 3)}

@@ -1,0 +1,81 @@
+"""How much memory a scene will take, measured before anything is allocated.
+
+:func:`estimate` predicts the peak resident memory of one rank from the particle count
+of its slab (owned and ghost) and the neighbours per particle:
+
+    peak = PROCESS_BASE + n_local (PER_PARTICLE + PER_NEIGHBOUR * neighbours)
+
+``PROCESS_BASE`` is a Python process with numpy, numba and mpi4py loaded and the
+kernels compiled; the per-particle terms cover the lattice, the neighbour lists, the
+assembled weights and the set-up's scratch. The coefficients are fitted to the peaks
+that runs report (``run/memory_model.py`` measures them and prints the fit; the
+figures are in ``docs/performance.md``), and rounded up.
+
+:func:`refuse_if_too_large` compares the sum over the ranks of one node with the
+node's memory and refuses the scene, on every rank, before the set-up allocates; the
+scene key ``parallel.check_memory = false`` skips the check.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from psph.errors import SetupError
+from psph.kernels import SUPPORT_FACTOR
+
+PROCESS_BASE = 0.25e9
+PER_PARTICLE = 400.0
+PER_NEIGHBOUR = 40.0
+
+
+def neighbours(h_over_dx: float) -> float:
+    """Neighbours of a bulk lattice particle: the lattice points inside ``2h``."""
+    return 4.0 / 3.0 * math.pi * (SUPPORT_FACTOR * h_over_dx) ** 3
+
+
+def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float) -> int:
+    """The most particles (owned and ghost) one of ``ranks`` slabs along ``axis`` holds."""
+    counts = lattice.counts
+    planes = counts[axis]
+    per_plane = lattice.size // planes
+    ghost_planes = 2 * math.ceil(SUPPORT_FACTOR * h_over_dx) if ranks > 1 else 0
+    own = -(-planes // ranks)
+    return per_plane * min(planes, own + ghost_planes)
+
+
+def estimate(lattice, numerics, ranks: int, axis: int) -> float:
+    """Predicted peak resident memory of the busiest rank, in bytes."""
+    n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx)
+    return PROCESS_BASE + n_local * (PER_PARTICLE + PER_NEIGHBOUR * neighbours(numerics.h_over_dx))
+
+
+def machine_memory() -> float:
+    """This node's memory in bytes: the smaller of the physical memory and a cgroup
+    limit, if one is set."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            text = f.read().strip()
+        if text != "max":
+            total = min(total, int(text))
+    except (OSError, ValueError):
+        pass
+    return float(total)
+
+
+def refuse_if_too_large(lattice, numerics, comm, axis: int = 0, dx_key="domain.dx") -> None:
+    """Raise :class:`SetupError` on every rank if the ranks of one node would need more
+    memory than the node has (collective)."""
+    per_rank = estimate(lattice, numerics, comm.size, axis)
+    per_node = per_rank * comm.ranks_per_node()
+    limit = comm.min(machine_memory())
+    if per_node > limit:
+        raise SetupError(
+            f"this scene needs about {per_node / 1e9:.1f} GB on one node "
+            f"({lattice.size:,} particles, about {neighbours(numerics.h_over_dx):.0f} "
+            f"neighbours each, {comm.size} rank(s); {per_rank / 1e9:.2f} GB on the busiest "
+            f"rank), more than the node's {limit / 1e9:.1f} GB; use a coarser {dx_key}, a "
+            f"smaller numerics.h_over_dx or more nodes, or set parallel.check_memory = "
+            f"false to run anyway"
+        )
