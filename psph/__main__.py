@@ -87,6 +87,15 @@ def _load(args):
     return scenes.load(name, _overrides(args, scenes.case_of(name))), None
 
 
+def _output_problem(scene, args) -> str | None:
+    """Why the scene's output directory or ``--json`` file cannot be written (or None)."""
+    from psph.io.results import check_output_dir
+
+    output = getattr(scene.config, "output", None)
+    return check_output_dir(output.dir if output is not None else "") or _check_json_path(
+        args.json)
+
+
 def _check_json_path(path) -> str | None:
     if not path:
         return None
@@ -111,24 +120,27 @@ def main(argv=None) -> int:
         for name, path in builtin_scenes().items():
             print(f"{name:24s} {path}")
         return 0
-    from psph.cases import base
-    from psph.parallel import world
+    from psph.parallel import launched, world
 
-    comm = world()
     scene, restart, error = None, None, early
     if error is None:
         try:
             scene, restart = _load(args)
-            output = getattr(scene.config, "output", None)
-            if comm.is_root:
-                error = (base.check_output_dir(output.dir if output is not None else "")
-                         or _check_json_path(args.json))
-        except SceneError as exc:
+        except (SceneError, SetupError) as exc:
             error = str(exc)
+    if not launched():  # a world of one: say it without starting MPI
+        error = error or _output_problem(scene, args)
+        if error:
+            return _fail(None, error, EXIT_BAD_INPUT)
+    comm = world()
+    if error is None and comm.is_root:  # the root rank's view of the file system
+        error = _output_problem(scene, args)
     # every rank parses the same scene; agree before anyone runs, so all exit together
     errors = [e for e in comm.allgather(error) if e]
     if errors:
         return _fail(comm, errors[0], EXIT_BAD_INPUT)
+    from psph.cases import base
+
     try:
         case, sim = base.prepare(scene.config, comm)
         if args.check:
@@ -141,6 +153,13 @@ def main(argv=None) -> int:
         return _fail(comm, str(exc), EXIT_BAD_INPUT)
     except WatchdogError as exc:
         return _fail(comm, str(exc), EXIT_WATCHDOG)
+    except MemoryError:  # above the estimate (psph.memory): say so, and end every rank
+        _fail(comm if comm.size == 1 else None,
+              f"out of memory on rank {comm.rank} during the run of {scene.name}; use a "
+              f"coarser dx, a smaller numerics.h_over_dx or more nodes", EXIT_BAD_INPUT)
+        if comm.size > 1:
+            comm.abort(EXIT_BAD_INPUT)
+        return EXIT_BAD_INPUT
     except BaseException:  # a bug on one rank would leave the others waiting forever
         if comm.size > 1:
             import traceback
@@ -158,7 +177,7 @@ def main(argv=None) -> int:
 
 
 def _fail(comm, message, code) -> int:
-    if comm.is_root:
+    if comm is None or comm.is_root:
         print(f"psph: error: {' '.join(str(message).split())}", file=sys.stderr)
     return code
 

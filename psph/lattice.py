@@ -57,6 +57,11 @@ class Lattice:
                     f"box side {_AXES[a]} has non-positive length: lo={self.lo[a]!r}, hi={self.hi[a]!r}"
                 )
             n = length / self.dx
+            if n < 1.0 - 1e-9:
+                raise ValueError(
+                    f"dx = {self.dx!r} is larger than the box side {_AXES[a]} (length "
+                    f"{length!r}): a lattice needs at least two particles per axis"
+                )
             if abs(n - round(n)) > 1e-9 * max(1.0, n):
                 raise ValueError(
                     f"dx = {self.dx!r} does not divide the box side {_AXES[a]} "

@@ -7,9 +7,11 @@ of its slab (owned and ghost) and the neighbours per particle:
 
 ``PROCESS_BASE`` is a Python process with numpy, numba and mpi4py loaded and the
 kernels compiled; the per-particle terms cover the lattice, the neighbour lists, the
-assembled weights and the set-up's scratch. The coefficients are fitted to the peaks
-that runs report (``run/memory_model.py`` measures them and prints the fit; the
-figures are in ``docs/performance.md``), and rounded up.
+assembled weights and the set-up's scratch. ``run/memory_model.py`` measures the peaks
+that runs report (27k to 672k particles, h/dx from 1 to 1.5, 1 and 2 ranks; the
+figures are in ``docs/performance.md``) and fits the model: 0.16 GB, 864 B and 25.5 B.
+The coefficients here lie above every measured peak (by 1.02 to 1.48 times): the
+estimate is for refusing what cannot fit, so it errs on the large side.
 
 :func:`refuse_if_too_large` compares the sum over the ranks of one node with the
 node's memory and refuses the scene, on every rank, before the set-up allocates; the

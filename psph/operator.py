@@ -85,6 +85,11 @@ class LaplacianOperator:
     def nnz(self) -> int:
         return int(np.sum(self.end - self.ptr[:-1]))
 
+    @property
+    def fallback_rows(self) -> np.ndarray:
+        """The rows that fell back to PSE."""
+        return np.flatnonzero(self.fallback)
+
     def entries(self):
         """``(slots, rows)``: the used positions in ``col``/``val`` and their rows."""
         return concatenated_ranges(self.ptr[:-1], self.end)

@@ -202,7 +202,8 @@ def _section(source, section, cls, table):
         if f.default is MISSING and f.default_factory is MISSING and name not in table:
             raise SceneError(f"{source}: missing required key {section}.{name} (a "
                              f"{types[name].__name__})")
-    kwargs = {key: _typed(f"{section}.{key}", value, types[key]) for key, value in table.items()}
+    kwargs = {key: _typed(source, f"{section}.{key}", value, types[key])
+              for key, value in table.items()}
     try:
         return cls(**kwargs)
     except (ValueError, TypeError, OverflowError) as exc:
@@ -214,17 +215,16 @@ def _require_table(source, section, table):
         raise SceneError(f"{source}: {section} must be a table ([{section}]), got {table!r}")
 
 
-def _typed(name, value, kind):
+def _typed(source, name, value, kind):
     if kind not in (float, int, str, bool):
-        raise SceneError(f"{name}: unsupported type {kind!r} in the schema")
+        raise SceneError(f"{source}: {name}: unsupported type {kind!r} in the schema")
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
-        raise SceneError(
-            f"{name} = {value!r} must be of type {kind.__name__}, not {type(value).__name__}"
-        )
+        raise SceneError(f"{source}: {name} = {value!r} must be of type {kind.__name__}, not "
+                         f"{type(value).__name__}")
     if kind is float and not math.isfinite(value):
-        raise SceneError(f"{name} = {value!r} must be a finite number")
+        raise SceneError(f"{source}: {name} = {value!r} must be a finite number")
     return value
 
 

@@ -30,7 +30,6 @@ from collections import defaultdict
 import numpy as np
 
 from psph.effects.base import Update
-from psph.errors import SetupError
 
 
 class Simulation:
@@ -174,11 +173,16 @@ class Simulation:
                 "stability": self.stability,
                 "ledger": None if ledger is None else ledger.as_dict()}
 
-    def restore(self, state: dict) -> None:
+    def verify(self, state: dict) -> str | None:
+        """Why the checkpoint's ``state`` cannot be restored here (None if it can)."""
         n = self.particles.n_owned
         if not np.array_equal(state["gid"], self.particles.gid[:n]):
-            raise SetupError("the checkpoint does not match this decomposition (its ranks "
-                             "own other particles)")
+            return ("the checkpoint does not match this decomposition (its ranks own other "
+                    "particles)")
+        return None
+
+    def restore(self, state: dict) -> None:
+        n = self.particles.n_owned
         self.field[:n] = state["field"]
         self.halo.update(self.field)
         self.step_index = int(state["step"])

@@ -3,6 +3,8 @@
 #   Debian's Open MPI and parallel HDF5, a virtual environment at .venv, h5py built
 #   against the parallel HDF5 (h5py.get_config().mpi is True), and psph in editable mode.
 # When everything is already there it returns in well under a second.
+# `run/setup.sh --debian` installs only the Debian packages (run/test.sh then installs
+# ParaView alongside the h5py build).
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$repo"
@@ -40,6 +42,9 @@ if ((${#missing[@]})); then
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq
     apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+if [[ "${1:-}" == "--debian" ]]; then
+    exit 0
 fi
 
 if [[ ! -x "$venv/bin/python" ]]; then

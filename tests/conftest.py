@@ -14,11 +14,13 @@ import sys
 
 import pytest
 
-from psph.parallel import world
+from psph.parallel import launched, world
 
 
 def pytest_configure(config):
-    if world().rank != 0:
+    # Outside mpirun this process is the only rank: leave MPI alone (pytest-xdist starts
+    # its workers from here, and a worker must not inherit an initialised MPI).
+    if launched() and world().rank != 0:
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives as long as the run
         reporter = config.pluginmanager.getplugin("terminalreporter")
         if reporter is not None:
@@ -26,8 +28,10 @@ def pytest_configure(config):
 
 
 def pytest_runtest_logreport(report):
+    if not (report.failed and launched()):
+        return
     comm = world()
-    if report.failed and comm.size > 1:
+    if comm.size > 1:
         sys.stderr.write(
             f"\n[rank {comm.rank}] {report.nodeid} failed ({report.when}); aborting all ranks\n"
             f"{report.longreprtext}\n"
@@ -37,7 +41,7 @@ def pytest_runtest_logreport(report):
 
 
 def pytest_collection_modifyitems(config, items):
-    if world().size < 2:
+    if not launched() or world().size < 2:
         skip = pytest.mark.skip(reason="needs mpirun -n 2 or more")
         for item in items:
             if "mpi" in item.keywords:

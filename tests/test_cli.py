@@ -148,6 +148,7 @@ def test_bad_laser_scene_exits_2_on_every_rank_at_once(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_laser_scene_check_and_run_with_output(tmp_path):
     proc = psph("laser_27k", "--check")
     assert proc.returncode == 0 and "valid sheet scene; 26691 particles" in proc.stdout
@@ -172,6 +173,7 @@ def test_default_run_without_arguments(tmp_path):
     assert (tmp_path / "out" / "laser_27k" / "summary.json").exists()
 
 
+@pytest.mark.slow
 def test_check_and_watchdog_under_mpirun(tmp_path):
     """The failure and validation paths are collective too: no rank may hang."""
     proc = psph("laser_27k", "--check", ranks=2, timeout=120)

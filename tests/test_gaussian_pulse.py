@@ -101,17 +101,17 @@ def test_a_step_above_the_operators_limit_is_refused_and_auto_chi_lowers_it(comm
     st = r["stability"]
     assert st["chi"] <= st["chi_stable"] < 5.0 and st["chi_requested"] == 5.0
     assert st["power_estimate"] <= st["spectral_bound"] <= st["gershgorin_bound"]
-    assert math.isfinite(r["L2"]) and r["L2"] < 0.05
+    assert math.isfinite(r["L2"]) and r["L2"] < 0.02  # measured 8.9e-3 at the lowered chi
 
 
 def test_rkc_takes_the_stages_a_large_step_needs(comm):
     """Stable, not accurate: 4x Euler's step in 3 or more stages; the error grows with the
-    step (3.4e-3 against Euler's 5.8e-4 at chi = 0.25), but stays bounded."""
+    step (3.4e-3 against Euler's 5.8e-4 at chi = 0.25: 5.9 times), but stays bounded."""
     euler = run(GaussianPulse.of(dx=0.5, integrator="euler"), comm)
     chi = 4.0 * euler["stability"]["chi_stable"]
     r = run(GaussianPulse.of(dx=0.5, integrator="rkc", chi=chi), comm)
     assert r["stability"]["stages"] >= 3 and r["stability"]["chi"] == chi
-    assert r["L2"] < 10.0 * euler["L2"]
+    assert 4.0 * euler["L2"] < r["L2"] < 8.0 * euler["L2"]
 
 
 @pytest.mark.parametrize("key, value", [("boundary_rows", "mirror"), ("integrator", "rk2"),

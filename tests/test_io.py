@@ -68,6 +68,7 @@ def test_large_blocks_are_written_in_several_calls(tmp_path, monkeypatch):
     np.testing.assert_array_equal(last["position"], result["fields"]["position"][alive])
 
 
+@pytest.mark.slow
 def test_a_rank_whose_slab_melts_away_keeps_writing(tmp_path):
     env = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
            "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
@@ -125,3 +126,39 @@ def test_render_snapshot_draws_the_cut(tmp_path, colour):
                            "--png", str(png)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert png.stat().st_size > 10_000
+
+
+def test_meshio_reads_every_particle_in_every_snapshot_with_all_particles(tmp_path):
+    """meshio's TimeSeriesReader takes the points of the first snapshot for every step.
+    By default snapshots lose their removed particles, so later point data no longer
+    matches those points; with ``output.all_particles`` every snapshot holds every
+    particle in the same order, with a ``live`` mask, and a meshio user gets it right."""
+    import meshio
+
+    comm = world().split(world().rank)
+    plain = short_run(tmp_path / "plain", comm)
+    with meshio.xdmf.TimeSeriesReader(tmp_path / "plain" / "fields.xdmf") as reader:
+        points, _ = reader.read_points_cells()
+        _, last, _ = reader.read_data(reader.num_steps - 1)
+    assert last["temperature"].size < len(points)  # the mismatch the option is for
+
+    result = short_run(tmp_path / "all", comm, "output.all_particles=true")
+    series = {r["step"]: r for r in result["series"]}
+    f = result["fields"]
+    with meshio.xdmf.TimeSeriesReader(tmp_path / "all" / "fields.xdmf") as reader:
+        points, _ = reader.read_points_cells()
+        assert reader.num_steps == 4 and len(points) == f["gid"].size
+        first_gid = None
+        for k in range(reader.num_steps):
+            t, data, _ = reader.read_data(k)
+            assert all(v.shape[0] == len(points) for v in data.values())
+            first_gid = data["gid"] if first_gid is None else first_gid
+            np.testing.assert_array_equal(data["gid"], first_gid)  # one order throughout
+            step = min(series, key=lambda s: abs(series[s]["time"] - t))
+            if abs(series[step]["time"] - t) < 1e-15:
+                assert int(data["live"].sum()) == len(points) - series[step]["n_removed"]
+    order = np.argsort(data["gid"])
+    np.testing.assert_array_equal(data["temperature"][order], f["temperature"])
+    np.testing.assert_array_equal(data["live"][order] == 1, f["label"] != REMOVED)
+    np.testing.assert_array_equal(points[order], f["position"])
+    assert plain["summary"]["removed_volume_pct"] == result["summary"]["removed_volume_pct"]

@@ -25,6 +25,7 @@ from psph.studies.boundedness import long_pulse, violations
 from psph.studies.verification import config
 
 SELF = world().split(world().rank)
+pytestmark = pytest.mark.slow  # long runs by design: ten times the benchmark's span
 
 
 @pytest.mark.parametrize("kernel", ("cubic_spline", "wendland_quintic"))
@@ -58,4 +59,4 @@ def test_the_seeds_unreliable_laser_runs_stay_valid_to_ten_times_the_pulse(schem
     assert validity.violations(s, cfg) == []
     # the bound is a real one: before removal the hottest particle is above T_m
     assert ex["max_temperature_before_removal"] > cfg.material.melting_temperature
-    assert abs(s["energy"]["relative_residual"]) < 1e-2
+    assert abs(s["energy"]["relative_residual"]) < 1e-2  # measured 4.9e-3 (FMFS/PSE mix)

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
@@ -23,10 +24,41 @@ ARGS = ["--set", "numerics.chi=0.02", "--set", "output.checkpoint_every=100",
         "--set", "output.interval=30e-6"]
 
 
+JOBS = []
+
+
 def psph(*args, **kw):
     cmd = ["mpirun", "-n", "2", sys.executable, "-m", "psph", *args]
-    return subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
+    job = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
+    JOBS.append(job)
+    return job
+
+
+def kill_job(job, out):
+    """SIGKILL an mpirun job and its ranks: Open MPI gives each rank its own process
+    group, and orphaned ranks would go on (their shared-memory halo still works),
+    writing into ``out`` while the restart reads it."""
+    os.killpg(job.pid, signal.SIGKILL)
+    job.wait(timeout=60)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        subprocess.run(["pkill", "-9", "-f", str(out)], capture_output=True)
+        if subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode:
+            return  # none left
+        time.sleep(0.1)
+    raise RuntimeError(f"the ranks writing into {out} did not die")
+
+
+@pytest.fixture(autouse=True)
+def no_job_left_behind():
+    """A test that fails or times out must not leave its ranks running."""
+    yield
+    while JOBS:
+        job = JOBS.pop()
+        if job.poll() is None:
+            kill_job(job, job.args[job.args.index("--out") + 1] if "--out" in job.args
+                     else job.args[-1])  # every process that names this run's directory
 
 
 def rows(path):
@@ -34,6 +66,7 @@ def rows(path):
         return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
 
 
+@pytest.mark.slow
 def test_restart_after_sigkill_is_bitwise_identical(tmp_path):
     reference = psph("laser_27k", "--out", str(tmp_path / "ref"), *ARGS)
     assert reference.wait(timeout=600) == 0, reference.stderr.read()
@@ -46,8 +79,7 @@ def test_restart_after_sigkill_is_bitwise_identical(tmp_path):
         time.sleep(0.005)
     assert job.poll() is None, "the run ended before it could be killed"
     time.sleep(0.05)  # somewhere past the checkpoint, maybe inside the next one
-    os.killpg(job.pid, signal.SIGKILL)
-    job.wait(timeout=60)
+    kill_job(job, broken)
     assert not (broken / "summary.json").exists()
     killed_at = len(rows(broken / "diagnostics.csv"))
 
@@ -95,3 +127,21 @@ def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_pa
     np.testing.assert_array_equal(a.surface, b.surface)
     scale = abs(a.matrix()).max()
     assert abs(a.matrix() - b.matrix()).max() <= 1e-12 * scale
+
+
+def test_a_checkpoint_that_one_rank_cannot_read_stops_every_rank(tmp_path):
+    """The ranks agree on a checkpoint before restoring from it (restoring exchanges
+    halos): with one rank's file gone, every rank exits with status 2, none hangs."""
+    out = tmp_path / "o"
+    small = ["--set", "domain.lx=20e-6", "--set", "domain.ly=40e-6", "--set", "domain.lz=20e-6",
+             "--set", "time.end=10e-6", "--set", "effects.laser.end=10e-6",
+             "--set", "output.checkpoint_every=4"]
+    first = psph("laser_27k", "--out", str(out), *small)
+    assert first.wait(timeout=300) == 0, first.stderr.read()
+    latest = out / "checkpoints" / (out / "checkpoints" / "latest").read_text().strip()
+    (latest / "rank_1.npz").unlink()
+    start = time.time()
+    again = psph("--restart", str(out))
+    _, err = again.communicate(timeout=120)
+    assert again.returncode == 2 and time.time() - start < 30
+    assert err.count("psph: error: ") == 1 and "cannot be read on rank 1" in err

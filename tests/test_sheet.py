@@ -27,8 +27,9 @@ def test_flat_plate_matches_erfc_and_converges():
     fine = verification.flat_plate(SELF, 2.5e-6)
     assert fine["l2"] < 0.6 * coarse["l2"] and fine["max"] < 0.7 * coarse["max"]
     assert fine["l2"] < 6e-3 and fine["max"] < 4e-2  # of the surface temperature rise
-    # stored energy = q * area * t (no removal, no losses)
-    assert fine["energy_error"] < 1e-10 and fine["absorbed_error"] < 1e-12
+    # stored energy = q * area * t (no removal, no losses): measured 5.3e-15 and 3.4e-16,
+    # the round-off of 400 steps of sums over 27k particles
+    assert fine["energy_error"] < 2e-14 and fine["absorbed_error"] < 2e-15
 
 
 def test_flat_plate_converges_faster_with_mirror_walls():
@@ -49,32 +50,35 @@ def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, integrator
         cfg = only(cfg, laser=True)
     s = run_case(cfg, SELF)["summary"]
     e = s["energy"]
-    assert e["relative_residual"] <= 1e-10
+    assert e["relative_residual"] <= 3e-14  # measured 1.0e-15 to 7.8e-15: round-off
     if all_effects:
         assert e["lost"] > 0 and e["removed_energy"] > 0 and s["labels"]["removed"] > 0
     else:
         assert e["lost"] == 0 and e["removed_energy"] == 0
-        assert e["stored"] == pytest.approx(e["absorbed"], rel=1e-10)
+        assert e["stored"] == pytest.approx(e["absorbed"], rel=3e-14)
 
 
 def test_mixed_schemes_report_their_residual():
     s = run_case(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6"), SELF)["summary"]
     assert (s["scheme"], s["surface_scheme"]) == ("FMFS", "PSE")
-    # measured 1.2e-3 (docs/laser-verification.md has the full run: 2e-3)
-    assert 1e-5 < s["energy"]["relative_residual"] < 5e-3
+    # measured 4.5e-4 (docs/laser-verification.md has the full run: 2e-3): the exchange
+    # between FMFS and PSE rows is not conservative, so the residual is no round-off
+    assert 1.5e-4 < s["energy"]["relative_residual"] < 1.5e-3
 
 
 # --- absorbed power and losses --------------------------------------------------------
 @pytest.mark.parametrize("profile, factor", [("as_printed", 0.5), ("normalised", 1.0)])
 def test_absorbed_power_on_a_flat_top_face(profile, factor):
     r = verification.absorbed_power(SELF, 2.5e-6, profile=profile)
-    assert r["error"] < 0.01
-    assert r["exact"] == pytest.approx(factor * r["nominal"], rel=1e-3)
+    assert r["error"] < 1e-5  # measured 3.5e-6: the Gaussian sampled at dx = 2.5 um
+    # the face catches all but the tails of the beam beyond it (6.3e-5 of the power)
+    assert r["exact"] == pytest.approx(factor * r["nominal"], rel=2e-4)
     assert r["absorbers"] == r["columns"]  # every top-face particle absorbs
 
 
 def test_loss_from_a_uniformly_hot_box():
-    assert verification.hot_box_loss(SELF)["error"] < 0.02
+    # the face areas add up to the box's area exactly; measured 0, allow round-off
+    assert verification.hot_box_loss(SELF)["error"] < 1e-13
 
 
 # --- normals --------------------------------------------------------------------------
@@ -82,14 +86,17 @@ def test_loss_from_a_uniformly_hot_box():
 def test_normal_of_a_flat_top_face_is_vertical(method):
     nz = verification.flat_face_normals(SELF, 5e-6, method)
     assert nz.size > 100
-    np.testing.assert_allclose(nz, 1.0, atol=0.03)
+    # the flat face's supports are symmetric: measured 0 (void) and 2.2e-16 (labels)
+    np.testing.assert_allclose(nz, 1.0, atol=1e-12)
 
 
 def test_normals_tilt_inside_a_cone_shaped_hole():
     r = verification.cone_normals(SELF, 45.0)
     assert r["count"] > 50
-    assert abs(np.median(r["n_z"]) - r["exact_n_z"]) < 0.05
-    assert abs(np.median(r["radial"]) - r["exact_radial"]) < 0.05
+    # measured: the median n_z is sin(45 deg) to round-off (the lattice's diagonal
+    # symmetry), the median radial component 0.011 off its exact value
+    assert abs(np.median(r["n_z"]) - r["exact_n_z"]) < 1e-12
+    assert abs(np.median(r["radial"]) - r["exact_radial"]) < 0.03
 
 
 # --- removal and labels ---------------------------------------------------------------

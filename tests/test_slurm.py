@@ -29,6 +29,7 @@ def test_job_scripts_run_existing_scenes_with_checkpoints_and_requeue(script):
     assert "--ntasks" in text and "--time" in text
 
 
+@pytest.mark.slow
 def test_run_scene_runs_and_restarts_a_tiny_scene(tmp_path):
     out = tmp_path / "o"
     cmd = ["bash", str(ROOT / "slurm" / "run_scene.sh"), "laser_27k", str(out),

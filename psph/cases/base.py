@@ -14,13 +14,11 @@ is shared: :func:`psph.setup.build`, :class:`psph.simulation.Simulation` and
 
 from __future__ import annotations
 
-import os
-import tempfile
-from pathlib import Path
 from typing import ClassVar
 
 from psph.driver import run_loop
 from psph.errors import SetupError
+from psph.io.results import check_output_dir
 
 _CASES: dict[type, type] = {}
 
@@ -89,28 +87,6 @@ class Case:
     def json_result(self, result: dict) -> dict:
         """What ``--json`` writes."""
         return result
-
-
-def check_output_dir(path: str) -> str | None:
-    """Why ``output.dir = path`` cannot be written, or None if it can (creates nothing)."""
-    if not path:
-        return None
-    p = Path(path).absolute()
-    if p.exists() and not p.is_dir():
-        return f"output.dir = {path!r} exists and is not a directory"
-    parent = p
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        return f"output.dir = {path!r} cannot be created: {str(parent)!r} is not a directory"
-    try:  # the only reliable test, also for root: write a probe file and remove it
-        fd, probe = tempfile.mkstemp(prefix=".psph-probe-", dir=parent)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        return (f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable "
-                f"({exc.strerror})")
-    return None
 
 
 def prepare(config, comm):

@@ -106,17 +106,34 @@ def read_state(path) -> dict:
 
 def restore(path, comm, parts: dict, state: dict) -> None:
     """Put ``parts`` (freshly set up from the checkpoint's scene) into the checkpoint's
-    state, in their order (collective)."""
+    state, in their order (collective).
+
+    Everything that can fail is checked first, on every rank, and the ranks agree on
+    the outcome before any part is restored (restoring exchanges halos): a checkpoint
+    that one rank cannot read raises the same :class:`SetupError` on every rank."""
+    pieces, problem = {}, None
     if state["ranks"] != comm.size:
-        raise SetupError(f"checkpoint {str(path)!r} was written on {state['ranks']} ranks; "
-                         f"restart it on the same number (this run has {comm.size})")
-    with np.load(Path(path) / f"rank_{comm.rank}.npz") as data:
-        arrays = {key: data[key] for key in data.files}
+        problem = (f"checkpoint {str(path)!r} was written on {state['ranks']} ranks; restart "
+                   f"it on the same number (this run has {comm.size})")
+    else:
+        try:
+            with np.load(Path(path) / f"rank_{comm.rank}.npz") as data:
+                arrays = {key: data[key] for key in data.files}
+            for part, component in parts.items():
+                mine = dict(state["components"].get(part, {}))
+                prefix = part + "."
+                mine.update({k[len(prefix):]: v for k, v in arrays.items()
+                             if k.startswith(prefix)})
+                pieces[part] = mine
+                verify = getattr(component, "verify", None)
+                problem = problem or (verify(mine) if verify is not None else None)
+        except (OSError, ValueError, KeyError) as exc:
+            problem = f"checkpoint {str(path)!r} cannot be read on rank {comm.rank}: {exc}"
+    problems = [p for p in comm.allgather(problem) if p]
+    if problems:
+        raise SetupError(problems[0])
     for part, component in parts.items():
-        mine = dict(state["components"].get(part, {}))
-        prefix = part + "."
-        mine.update({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
-        component.restore(mine)
+        component.restore(pieces[part])
 
 
 class Checkpoints:

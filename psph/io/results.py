@@ -5,7 +5,9 @@ every rank, which the summary reports."""
 from __future__ import annotations
 
 import json
+import os
 import resource
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -41,3 +43,25 @@ def peak_memory(comm) -> dict:
     kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     ranks = comm.allgather(kib * 1024 / 1e9)
     return {"peak_rss_gb": [round(r, 3) for r in ranks], "total_gb": round(sum(ranks), 3)}
+
+
+def check_output_dir(path: str) -> str | None:
+    """Why ``output.dir = path`` cannot be written, or None if it can (creates nothing)."""
+    if not path:
+        return None
+    p = Path(path).absolute()
+    if p.exists() and not p.is_dir():
+        return f"output.dir = {path!r} exists and is not a directory"
+    parent = p
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"output.dir = {path!r} cannot be created: {str(parent)!r} is not a directory"
+    try:  # the only reliable test, also for root: write a probe file and remove it
+        fd, probe = tempfile.mkstemp(prefix=".psph-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return (f"output.dir = {path!r} cannot be written: {str(parent)!r} is not writable "
+                f"({exc.strerror})")
+    return None

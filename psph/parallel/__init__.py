@@ -5,8 +5,8 @@ arrays of owned particles followed by ghost particles and never call MPI; a seri
 is a 1-rank run of the same code.
 """
 
-from psph.parallel.comm import Communicator, world
+from psph.parallel.comm import Communicator, launched, world
 from psph.parallel.decomposition import SlabDecomposition, distribute_lattice
 from psph.parallel.halo import Halo
 
-__all__ = ["Communicator", "world", "SlabDecomposition", "distribute_lattice", "Halo"]
+__all__ = ["Communicator", "launched", "world", "SlabDecomposition", "distribute_lattice", "Halo"]

@@ -131,6 +131,19 @@ class Communicator:
 
 _WORLD = None
 
+LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMI_RANK", "PMIX_RANK",
+                      "SLURM_PROCID", "MPI_LOCALNRANKS")
+"""Environment variables that MPI launchers (Open MPI, MPICH/Hydra, PMIx, Slurm) set."""
+
+
+def launched() -> bool:
+    """Whether this process was started by an MPI launcher (and may have peers). A
+    process that was not is a world of one: it can report bad input without starting
+    MPI. (Misjudged, every rank would report the same error itself: no hang.)"""
+    import os
+
+    return any(v in os.environ for v in LAUNCHER_VARIABLES)
+
 
 def world() -> Communicator:
     """The communicator of all ranks (created once)."""
