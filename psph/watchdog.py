@@ -15,18 +15,24 @@ from psph.labels import NAMES, REMOVED
 
 
 class Watchdog:
-    """Every live owned particle's temperature must stay finite, within ``[lo, hi]``."""
+    """Every live owned particle's temperature must stay finite, within ``[lo, hi]``.
+
+    Its pass over the particles also gives :attr:`range`, ``(max, min)`` of the live
+    owned temperatures at the end of the step, before the updates (removal) act: the
+    sheet's report bounds those (:mod:`psph.cases.sheet_report`)."""
 
     def __init__(self, bounds, label=None):
         self.bounds = bounds  # a [watchdog] section: min_temperature, max_temperature
         self.label = label  # labels (removed particles are not checked); None: all live
         self.bad = -1
+        self.range = (-np.inf, np.inf)
 
     def local_figures(self, sim) -> list:
         n = sim.particles.n_owned
         label = self.label if self.label is not None else np.zeros(n, dtype=np.int8)
-        self.bad = _first_bad(sim.temperature(sim.field), label, n,
-                              self.bounds.min_temperature, self.bounds.max_temperature)
+        self.bad, hi, lo = _scan(sim.temperature(sim.field), label, n,
+                                 self.bounds.min_temperature, self.bounds.max_temperature)
+        self.range = (hi, lo)
         return [float(self.bad >= 0)]
 
     def verdict(self, sim, totals) -> None:
@@ -69,12 +75,20 @@ class Watchdog:
 
 
 @njit(cache=True)
-def _first_bad(field, label, n, lo, hi):
-    """Index of the first live owned particle whose T is not finite or out of bounds."""
+def _scan(field, label, n, lo, hi):
+    """``(index of the first live owned particle whose T is not finite or out of
+    bounds, or -1; max and min T of the live owned particles)``."""
+    bad = -1
+    top = -np.inf
+    bottom = np.inf
     for i in range(n):
         if label[i] == REMOVED:
             continue
         t = field[i]
         if not (t >= lo and t <= hi):  # also catches NaN
-            return i
-    return -1
+            if bad < 0:
+                bad = i
+            continue
+        top = max(top, t)
+        bottom = min(bottom, t)
+    return bad, top, bottom

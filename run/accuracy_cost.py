@@ -96,7 +96,7 @@ LASER_FIELDS = ["resolution", "particles", "scheme", "kernel", "h_over_dx", "int
                 "relative_residual"]
 
 
-# --- parts that run psph (imported inside, so that the driver never starts MPI) ----------
+# --- parts that run psph (each in its own mpirun; the driver only launches them) ---------
 def jit_part(scheme):
     """Time the first and the second Gaussian-pulse run of ``scheme`` in this process."""
     t = time.perf_counter()

@@ -14,12 +14,16 @@ case runs it), where a bulk row streams only its column indices.
     source run/env.sh
     .venv/bin/python run/bench_operator.py            # 1 rank
     mpirun -n 2 .venv/bin/python run/bench_operator.py
+
+Appends its figures, with the machine's CPU model, to ``docs/results/bench_operator.csv``
+(``run/performance_report.py`` puts the latest in ``docs/performance.md``).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -29,6 +33,13 @@ from psph.lattice import Lattice, centre_row
 from psph.neighbors import build_neighbor_list
 from psph.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice, world
+from results_io import append_rows, machine  # run/, this script's own folder
+
+CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_operator.csv"
+FIELDS = ["date", "cpu", "ranks", "scheme", "kernel", "h_over_dx", "particles", "nnz",
+          "nnz_per_row", "neighbors_s", "weights_s", "apply_ms", "gnnz_per_s",
+          "effective_gbs", "triad_gbs", "ratio", "template_rows", "template_ms",
+          "template_speedup", "halo_ms", "repeats"]
 
 
 @njit(cache=True)
@@ -109,6 +120,16 @@ def main():
         print(f"  halo exchange:   {t_halo * 1e3:.3f} ms")
         print(f"  triad bandwidth: {triad_gbs:.2f} GB/s ({comm.size} rank(s) at once)")
         print(f"  ratio operator / triad: {spmv_gbs / triad_gbs:.3f}")
+        append_rows(CSV, FIELDS, [{
+            **machine(), "ranks": comm.size, "scheme": args.scheme, "kernel": args.kernel,
+            "h_over_dx": args.h_over_dx, "particles": lattice.size, "nnz": nnz,
+            "nnz_per_row": round(nnz / lattice.size, 2), "neighbors_s": round(t_neighbors, 3),
+            "weights_s": round(t_weights, 3), "apply_ms": round(t_apply * 1e3, 3),
+            "gnnz_per_s": round(nnz / t_apply / 1e9, 3), "effective_gbs": round(spmv_gbs, 2),
+            "triad_gbs": round(triad_gbs, 2), "ratio": round(spmv_gbs / triad_gbs, 3),
+            "template_rows": regular, "template_ms": round(t_template * 1e3, 3),
+            "template_speedup": round(t_apply / t_template, 3),
+            "halo_ms": round(t_halo * 1e3, 4), "repeats": args.repeats}])
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ time loop alone (as the run reports it). Prints medians over ``--repeats`` runs.
 
     source run/env.sh
     .venv/bin/python run/bench_pulse.py --ranks 2 --repeats 5
+
+Appends its figures, with the machine's CPU model, to ``docs/results/bench_pulse.csv``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,13 @@ import sys
 import tempfile
 import time
 
+from results_io import append_rows, machine  # run/, this script's own folder
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+CSV = ROOT / "docs" / "results" / "bench_pulse.csv"
+FIELDS = ["date", "cpu", "ranks", "repeats", "scheme", "kernel", "h_over_dx", "dx",
+          "arrangement", "integrator", "particles", "steps", "L2", "wall_median", "wall_min",
+          "wall_max", "setup_median", "stability_median", "loop_median", "extra"]
 
 
 def main():
@@ -31,7 +39,7 @@ def main():
     args = p.parse_args()
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
            "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
-    walls, loops, setups = [], [], []
+    walls, loops, setups, stability = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "r.json"
         cmd = ["mpirun", "-n", str(args.ranks), sys.executable, "-m", "psph",
@@ -44,6 +52,7 @@ def main():
             r = json.loads(out.read_text())
             loops.append(r["time_loop"])
             setups.append(r["time_setup"])
+            stability.append(r["time_stability"])
     print(f"Gaussian pulse {r['scheme']} {r['kernel']} h={r['h_over_dx']}dx dx={r['dx']} "
           f"{r['arrangement']} {r['integrator']}, {r['particles']} particles, {args.ranks} rank(s), "
           f"L2 {r['L2']:.4e}")
@@ -51,6 +60,15 @@ def main():
           f"max {max(walls):.2f}) over {args.repeats} runs")
     print(f"  setup:      median {statistics.median(setups):.3f} s")
     print(f"  loop:       median {statistics.median(loops):.3f} s")
+    med = statistics.median
+    append_rows(CSV, FIELDS, [{
+        **machine(), "ranks": args.ranks, "repeats": args.repeats,
+        **{k: r[k] for k in ("scheme", "kernel", "h_over_dx", "dx", "arrangement",
+                             "integrator", "particles", "steps", "L2")},
+        "wall_median": round(med(walls), 3), "wall_min": round(min(walls), 3),
+        "wall_max": round(max(walls), 3), "setup_median": round(med(setups), 3),
+        "stability_median": round(med(stability), 3), "loop_median": round(med(loops), 4),
+        "extra": " ".join(args.args)}])
 
 
 if __name__ == "__main__":

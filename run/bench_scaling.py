@@ -5,7 +5,8 @@
 
 Runs ``mpirun -n N python -m psph SCENE --json`` for each rank count (3 and 4 are
 oversubscribed on this 2-core machine) and prints the median setup and loop times, the
-loop speedup over 1 rank, and the per-effect loop times.
+loop speedup over 1 rank, and the per-effect loop times; appends them, with the
+machine's CPU model, to ``docs/results/bench_scaling.csv``.
 """
 
 import argparse
@@ -17,7 +18,12 @@ import sys
 import tempfile
 from pathlib import Path
 
+from results_io import append_rows, machine  # run/, this script's own folder
+
 ROOT = Path(__file__).resolve().parent.parent
+CSV = ROOT / "docs" / "results" / "bench_scaling.csv"
+FIELDS = ["date", "cpu", "scene", "ranks", "cores", "repeats", "setup", "loop", "speedup",
+          "conduction", "removal", "refresh", "halo", "reductions", "extra"]
 
 
 def run_once(scene, ranks, extra):
@@ -54,6 +60,14 @@ def main():
         print(f"| {ranks} | {med(lambda r: r['time']['setup']):.2f} | {loop:.2f} | "
               f"{base / loop:.2f} | {per('conduction'):.2f} | {per('removal'):.2f} | "
               f"{per('refresh'):.2f} | {note} |", flush=True)
+        comm = lambda k: med(lambda r: r["time"]["communication"].get(k, 0.0))  # noqa: E731
+        append_rows(CSV, FIELDS, [{
+            **machine(), "scene": args.scene, "ranks": ranks, "cores": cores,
+            "repeats": args.repeats, "setup": round(med(lambda r: r["time"]["setup"]), 3),
+            "loop": round(loop, 3), "speedup": round(base / loop, 3),
+            "conduction": round(per("conduction"), 3), "removal": round(per("removal"), 3),
+            "refresh": round(per("refresh"), 3), "halo": round(comm("halo"), 3),
+            "reductions": round(comm("reductions"), 3), "extra": " ".join(args.set)}])
 
 
 if __name__ == "__main__":

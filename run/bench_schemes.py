@@ -33,16 +33,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "run"))
-# not psph itself: importing it starts MPI, and this process launches mpirun
-from seed_tables import SCHEMES, SEED  # noqa: E402
+from results_io import machine  # noqa: E402
+from seed_tables import SEED  # noqa: E402
+
+from psph.schemes import SCHEMES  # noqa: E402 - import psph starts no MPI
 
 RESOLUTIONS = {"27k": "laser_27k", "203k": "laser_203k", "1.6M": "laser_1600k"}
 H_OVER_DX = 1.25
 KERNEL = "wendland_quintic"
 CSV = ROOT / "docs" / "results" / "scheme_runtimes.csv"
 FIGURE = ROOT / "docs" / "figures" / "scheme_runtimes.png"
-FIELDS = ["resolution", "scheme", "particles", "ranks", "steps", "chi", "wall", "setup",
-          "loop", "removed_volume_pct", "seed_runtime"]
+FIELDS = ["date", "cpu", "resolution", "scheme", "particles", "ranks", "steps", "chi", "wall",
+          "setup", "loop", "removed_volume_pct", "seed_runtime"]
 
 
 def seed_runtime(resolution, scheme):
@@ -62,7 +64,8 @@ def run_one(resolution, scheme, ranks):
                        env={**os.environ, "NUMBA_NUM_THREADS": "1"})
         wall = time.perf_counter() - t0
         s = json.loads(out.read_text())
-    return {"resolution": resolution, "scheme": scheme, "particles": s["particles"],
+    return {**machine(), "resolution": resolution, "scheme": scheme,
+            "particles": s["particles"],
             "ranks": ranks, "steps": s["steps"], "chi": s["stability"]["chi"],
             "wall": round(wall, 2), "setup": round(s["time"]["setup"], 2),
             "loop": round(s["time"]["loop"], 2),
@@ -85,7 +88,7 @@ def write_rows(rows):
         w.writeheader()
         for key in order:
             if key in rows:
-                w.writerow({k: rows[key][k] for k in FIELDS})
+                w.writerow({k: rows[key].get(k, "") for k in FIELDS})
 
 
 def plot(rows):

@@ -40,7 +40,8 @@ RESOLUTIONS = {"27k": "laser_27k", "203k": "laser_203k"}
 FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "particles", "ranks", "chi",
           "chi_stable", "steps", "removed_volume_pct", "full_penetration", "penetration_time",
           "penetration_depth", "max_temperature", "min_temperature", "max_step_rise",
-          "valid", "relative_residual", "fallback_rows", "pse_blend", "time_setup",
+          "max_temperature_before_removal", "min_temperature_before_removal",
+          "max_source_rise", "valid", "relative_residual", "fallback_rows", "pse_blend", "time_setup",
           "time_loop", "time_total", "seed_removed_volume_pct", "seed_full_penetration",
           "seed_runtime"]
 
@@ -66,6 +67,8 @@ def run_one(comm, resolution, kernel, scheme, h):
         "max_temperature": s["extremes"]["max_temperature"],
         "min_temperature": s["extremes"]["min_temperature"],
         "max_step_rise": s["extremes"]["max_step_rise"],
+        **{k: s["extremes"][k] for k in ("max_temperature_before_removal",
+                                         "min_temperature_before_removal", "max_source_rise")},
         "valid": int(validity(s, scene.config)),
         "relative_residual": s["energy"]["relative_residual"],
         "fallback_rows": s["fallback_rows"], "pse_blend": s["pse_blend"],
@@ -195,8 +198,11 @@ def markdown(rows, elapsed, ranks) -> str:
         f"The seed's tables add up to about 125,000 s on one core.",
         "",
         f"**Valid configurations: {len(rows) - invalid} of {len(rows)}** (the seed: 64 of 72). "
-        "Valid means: no NaN or Inf, and every live particle stays between T_inf - 1 K and "
-        "T_m plus the largest rise one step gave (both measured every step).",
+        "Valid means (`psph/studies/validity.py`): no NaN or Inf; no live particle below "
+        "min(T_0, T_inf) - 1 K; and at the end of every step, before removal takes the molten "
+        "particles, none above T_m plus the largest rise the sources alone give a particle in "
+        "one step, the bound of a discrete maximum principle (every live particle is below "
+        "T_m when a step starts). Measured every step.",
         "",
         "Each cell: **psph** / seed. Removed volume in % of the cylinder pi r_b^2 l_z; full "
         "penetration; runtime in s (psph: setup + time loop on 2 ranks; seed: one core of an "

@@ -15,8 +15,9 @@
    cubic spline are also run *raw* (no boundary treatment, no blend).
 2. **The laser configurations the seed marks "-"**: the six at 203k particles run to
    450 us (three times the pulse, two thirds of it cooling) and the two at 27k to
-   1.5 ms (ten times), all effects on, checked like the laser study: finite, every live
-   particle within [T_inf - 1 K, T_m + the largest one-step rise], and the energy
+   1.5 ms (ten times), all effects on, checked like the laser study
+   (:mod:`psph.studies.validity`: finite; no live particle below min(T_0, T_inf) - 1 K;
+   before removal, none above T_m + the largest one-step rise the sources give), and the energy
    ledger's residual. The corrected schemes are not conservative, so the ledger does not
    close exactly; the bound on its drift: over the second half of the run (long after
    the pulse, which ends at 150 us) the relative residual changes by at most
@@ -55,9 +56,11 @@ PULSE_FIELDS = ["scheme", "kernel", "h_over_dx", "dx", "integrator", "treated", 
                 "violations"]
 LASER_FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "time_end", "steps", "chi",
                 "removed_volume_pct", "min_temperature", "max_temperature", "max_step_rise",
+                "max_temperature_before_removal", "max_source_rise",
                 "residual_at_half_time", "relative_residual", "residual_growth", "valid",
                 "time_loop"]
 RESIDUAL_GROWTH = 0.1
+MELTING = psph.load("laser_27k").config.material.melting_temperature  # the bound's T_m, K
 LASER_ENDS = {"27k": 1.5e-3, "203k": 450e-6}
 
 
@@ -100,6 +103,8 @@ def run_laser(comm, res, kernel, scheme, h):
             "removed_volume_pct": s["removed_volume_pct"],
             "min_temperature": ex["min_temperature"], "max_temperature": ex["max_temperature"],
             "max_step_rise": ex["max_step_rise"],
+            "max_temperature_before_removal": ex["max_temperature_before_removal"],
+            "max_source_rise": ex["max_source_rise"],
             "residual_at_half_time": half["relative_residual"],
             "relative_residual": s["energy"]["relative_residual"], "residual_growth": growth,
             "valid": int(valid), "time_loop": s["time"]["loop"]}
@@ -221,7 +226,7 @@ def markdown(pulses, lasers, elapsed, ranks) -> str:
         "`source run/env.sh; mpirun -n 2 .venv/bin/python run/long_runs.py` "
         "(" + ", ".join(f"{k} {v:.0f} s" for k, v in elapsed.items())
         + f" on {ranks} ranks of this 2-core machine). The bounds are stated "
-        "and justified in `psph/cases/boundedness.py`; `tests/test_long_runs.py` checks "
+        "and justified in `psph/studies/boundedness.py`; `tests/test_long_runs.py` checks "
         "the same bounds on a coarser cloud in the default suite.",
         "",
         "## Jittered Gaussian pulses to t = 3.0 (ten times the benchmark's end time)",
@@ -252,23 +257,26 @@ def markdown(pulses, lasers, elapsed, ranks) -> str:
     out += ["", "![long runs](figures/long_runs.png)", "",
             "## The laser configurations the seed marks \"-\"", "",
             f"**{sum(r['valid'] for r in lasers)} of {len(lasers)} stay valid** "
-            "(finite; every live particle within [T_inf - 1 K, T_m + the largest one-step "
-            "rise]; over the second half of the run the energy ledger's relative residual "
+            "(`psph/studies/validity.py`: finite; no live particle below min(T_0, T_inf) - 1 K; "
+            "at the end of every step, before removal, none above T_m + the largest rise the "
+            "sources alone give in one step; over the second half of the run the energy "
+            "ledger's relative residual "
             f"changes by at most {RESIDUAL_GROWTH:.0%} of its value at half time). The "
             "residual is not zero because the corrected schemes are not conservative; it is "
             "made while the gradients are steep (the pulse, 0 to 150 us, and the removal "
             "just after it) and hardly changes afterwards.",
             "",
             "| particles | kernel | scheme | h/dx | end (us) | steps | chi | removed (%) | "
-            "min T (K) | max T (K) | residual at half time | residual at the end | change | "
-            "valid |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "min T (K) | max T before removal (K) | bound: T_m + largest source rise (K) | "
+            "residual at half time | residual at the end | change | valid |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in lasers:
         out.append(
             f"| {r['resolution']} | {r['kernel']} | {r['scheme']} | {r['h_over_dx']} | "
             f"{r['time_end'] * 1e6:.0f} | {r['steps']} | {r['chi']} | "
             f"{r['removed_volume_pct']:.2f} | {r['min_temperature']:.2f} | "
-            f"{r['max_temperature']:.1f} | {r['residual_at_half_time']:.3e} | "
+            f"{r['max_temperature_before_removal']:.1f} | "
+            f"{MELTING + r['max_source_rise']:.1f} | {r['residual_at_half_time']:.3e} | "
             f"{r['relative_residual']:.3e} | {r['residual_growth']:+.1%} | "
             f"{'yes' if r['valid'] else 'NO'} |")
     out.append("")

@@ -33,12 +33,14 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
 import psph
 from psph.labels import REMOVED
 from psph.parallel import world
+from results_io import append_rows, machine  # run/, this script's own folder
 
 SCENES = {"203k": "laser_203k", "672k": "laser_672k", "1.6M": "laser_1600k"}
 
@@ -125,6 +127,55 @@ def step_time(c, w, n, p, area, g, alpha, beta, alpha_c, zone_share):
     return c * n / p, w * zone_share, halo + coll
 
 
+CONSTANTS = ["date", "cpu", "scene", "steps", "loop_s", "c_ns", "w_ms", "zone_um",
+             "length_um", "alpha_us", "beta_gbs", "collective_us"]
+CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "weak_scaling.csv"
+
+
+def strong_table(k):
+    """Rows of the strong-scaling model from the measured constants ``k`` (a CSV row)."""
+    c, w, alpha, beta, alpha_c = (k["c_ns"] * 1e-9, k["w_ms"] * 1e-3, k["alpha_us"] * 1e-6,
+                                  1.0 / (k["beta_gbs"] * 1e9), k["collective_us"] * 1e-6)
+    zone, length = k["zone_um"] * 1e-6, k["length_um"] * 1e-6
+    rows = []
+    for name, scene in SCENES.items():
+        nx, ny, nz, hdx = scene_shape(scene)
+        n, area, g = nx * ny * nz, nx * nz, math.ceil(2 * hdx)
+        scale = n / (41 * 81 * 61)  # the beam's work grows with the particles around it
+        t1 = sum(step_time(c, w * scale, n, 1, area, g, alpha, beta, alpha_c, 1.0))
+        for p in (1, 2, 4, 8, 16, 27, 40, 53):
+            if ny // p < g:
+                break
+            share = busiest_share(length, zone, p)
+            parts = step_time(c, w * scale, n, p, area, g, alpha, beta, alpha_c, share)
+            t = sum(parts)
+            rows.append({"scene": name, "particles": n, "ranks": p, "spread_ms": parts[0] * 1e3,
+                         "beam_ms": parts[1] * 1e3, "halo_ms": parts[2] * 1e3,
+                         "step_ms": t * 1e3, "speedup": t1 / t, "efficiency": t1 / (p * t),
+                         "max_ranks": ny // g, "ghost_planes": g})
+    return rows
+
+
+def weak_table(k, per_rank=100_000):
+    """Rows of the weak-scaling model, ``per_rank`` particles a rank."""
+    c, alpha, beta, alpha_c = (k["c_ns"] * 1e-9, k["alpha_us"] * 1e-6,
+                               1.0 / (k["beta_gbs"] * 1e9), k["collective_us"] * 1e-6)
+    nx, ny, nz, hdx = scene_shape(SCENES["203k"])
+    g = math.ceil(2 * hdx)
+    base_area = nx * nz * (per_rank / (nx * ny * nz)) ** (2 / 3)
+    rows = []
+    for p in (1, 2, 8, 64, 512, 4096):
+        n = per_rank * p
+        comp, _, along = step_time(c, 0.0, n, p, base_area, g, alpha, beta, alpha_c, 0.0)
+        area = base_area * p ** (2 / 3)
+        _, _, iso = step_time(c, 0.0, n, p, area, g, alpha, beta, alpha_c, 0.0)
+        rows.append({"ranks": p, "along_share": along / (comp + along),
+                     "along_efficiency": comp / (comp + along),
+                     "iso_share": iso / (comp + iso), "iso_efficiency": comp / (comp + iso),
+                     "thickness": n / area / p, "ghost_planes": g})
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="laser_203k")
@@ -140,53 +191,37 @@ def main():
     c, w, zone, length, steps, loop = compute_cost(comm, args.scene)
     if not comm.is_root:
         return
+    k = {**machine(), "scene": args.scene, "steps": steps, "loop_s": round(loop, 3),
+         "c_ns": round(c * 1e9, 2), "w_ms": round(w * 1e3, 3), "zone_um": round(zone * 1e6, 1),
+         "length_um": round(length * 1e6, 1), "alpha_us": round(alpha * 1e6, 2),
+         "beta_gbs": round(1e-9 / beta, 2), "collective_us": round(alpha_c * 1e6, 2)}
+    if args.alpha_us is None and args.beta_gbs is None:  # measured: keep it for the docs
+        append_rows(CSV, CONSTANTS, [k])
     if args.alpha_us is not None:
-        alpha = args.alpha_us * 1e-6
+        k["alpha_us"] = args.alpha_us
     if args.beta_gbs is not None:
-        beta = 1.0 / (args.beta_gbs * 1e9)
+        k["beta_gbs"] = args.beta_gbs
     print(f"measured on 2 ranks ({args.scene}, {steps} steps, loop {loop:.2f} s): work over "
-          f"the whole sheet c = {c * 1e9:.1f} ns per particle-step; work around the beam "
-          f"({', '.join(BEAM_WORK)}) w = {w * 1e3:.2f} ms a step, in a zone "
-          f"{zone * 1e6:.0f} um wide of the {length * 1e6:.0f} um along the slab axis; "
-          f"exchange alpha = {alpha * 1e6:.1f} us, beta = {1e-9 / beta:.2f} GB/s; "
-          f"collective {alpha_c * 1e6:.1f} us")
+          f"the whole sheet c = {k['c_ns']:.1f} ns per particle-step; work around the beam "
+          f"({', '.join(BEAM_WORK)}) w = {k['w_ms']:.2f} ms a step, in a zone "
+          f"{k['zone_um']:.0f} um wide of the {k['length_um']:.0f} um along the slab axis; "
+          f"exchange alpha = {k['alpha_us']:.1f} us, beta = {k['beta_gbs']:.2f} GB/s; "
+          f"collective {k['collective_us']:.1f} us")
     print("\nStrong scaling (model), the beam's zone split over the slabs it spans")
     print("| scene | particles | ranks | spread work (ms) | beam work, busiest rank (ms) | "
           "halo + collectives (ms) | step (ms) | speedup | efficiency |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, scene in SCENES.items():
-        nx, ny, nz, hdx = scene_shape(scene)
-        n, area, g = nx * ny * nz, nx * nz, math.ceil(2 * hdx)
-        scale = n / (41 * 81 * 61)  # the beam's work grows with the particles around it
-        t1 = sum(step_time(c, w * scale, n, 1, area, g, alpha, beta, alpha_c, 1.0))
-        for p in (1, 2, 4, 8, 16, 27, 40, 53):
-            if ny // p < g:
-                break
-            share = busiest_share(length, zone, p)
-            parts = step_time(c, w * scale, n, p, area, g, alpha, beta, alpha_c, share)
-            t = sum(parts)
-            print(f"| {name} | {n:,} | {p} | {parts[0] * 1e3:.2f} | {parts[1] * 1e3:.2f} | "
-                  f"{parts[2] * 1e3:.3f} | {t * 1e3:.2f} | {t1 / t:.1f} | {t1 / (p * t):.2f} |")
-        print(f"| {name} | | at most {ny // g} ranks: a slab must be at least {g} planes "
-              f"(the ghost width) thick | | | | | | |")
-    print(f"\nWeak scaling (model) of the work spread over the sheet, {args.per_rank:,} "
-          "particles a rank (a scene whose localised work grows with it: several beams, "
-          "a scanned beam)")
-    print("| ranks | growing along the slab axis: halo share | efficiency | growing in all "
-          "three directions: halo share | efficiency | slab thickness (planes) |")
+    for r in strong_table(k):
+        print(f"| {r['scene']} | {r['particles']:,} | {r['ranks']} | {r['spread_ms']:.2f} | "
+              f"{r['beam_ms']:.2f} | {r['halo_ms']:.3f} | {r['step_ms']:.2f} | "
+              f"{r['speedup']:.1f} | {r['efficiency']:.2f} |")
+    print(f"\nWeak scaling (model), {args.per_rank:,} particles a rank")
+    print("| ranks | along the slab axis: halo share | efficiency | all three directions: "
+          "halo share | efficiency | slab thickness (planes) |")
     print("|---|---|---|---|---|---|")
-    nx, ny, nz, hdx = scene_shape(SCENES["203k"])
-    g = math.ceil(2 * hdx)
-    base_area = nx * nz * (args.per_rank / (nx * ny * nz)) ** (2 / 3)
-    for p in (1, 2, 8, 64, 512, 4096):
-        n = args.per_rank * p
-        comp, _, along = step_time(c, 0.0, n, p, base_area, g, alpha, beta, alpha_c, 0.0)
-        area = base_area * p ** (2 / 3)
-        _, _, iso = step_time(c, 0.0, n, p, area, g, alpha, beta, alpha_c, 0.0)
-        thick = n / area / p
-        flag = "" if thick >= g else " (thinner than the ghost width: slabs no longer work)"
-        print(f"| {p} | {along / (comp + along):.3f} | {comp / (comp + along):.2f} | "
-              f"{iso / (comp + iso):.3f} | {comp / (comp + iso):.2f} | {thick:.1f}{flag} |")
+    for r in weak_table(k, args.per_rank):
+        print(f"| {r['ranks']} | {r['along_share']:.3f} | {r['along_efficiency']:.2f} | "
+              f"{r['iso_share']:.3f} | {r['iso_efficiency']:.2f} | {r['thickness']:.1f} |")
 
 
 if __name__ == "__main__":

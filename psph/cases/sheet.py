@@ -113,10 +113,11 @@ class SheetCase(Case):
             material=mat, lattice=self.lattice, ijk=self.ijk, label=self.label,
             heat_capacity=self.heat_capacity, kernel=cfg.numerics.kernel, dt=built.dt,
             changed=np.zeros(n, dtype=np.bool_), rebuild_rows=self.rebuild_rows)
-        self.reporter = sheet_report.SheetReport(self)
+        watchdog = Watchdog(cfg.watchdog, self.label)
+        self.reporter = sheet_report.SheetReport(self, watchdog)
         effects = build_effects(cfg.effects.named(), self.context)
         self.sim = Simulation(built, field, self.context, effects,
-                              checks=[Watchdog(cfg.watchdog, self.label), self.reporter],
+                              checks=[watchdog, self.reporter],
                               diagnostics=self.reporter.diagnostics)
         comm.barrier()
         self.setup_times = {**built.timings, "setup": comm.max(time.perf_counter() - t_start)}

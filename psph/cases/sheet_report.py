@@ -31,8 +31,9 @@ from psph.operator import conditioning
 class SheetReport:
     """Diagnostics and summary of one sheet run (see the module docstring)."""
 
-    def __init__(self, case):
+    def __init__(self, case, watchdog):
         self.case = case
+        self.watchdog = watchdog  # its pass gives the range before removal
         self.penetration_time = math.nan
         self.extremes = {"min_temperature": math.inf, "max_temperature": -math.inf,
                          "max_step_rise": 0.0, "min_temperature_before_removal": math.inf,
@@ -44,10 +45,10 @@ class SheetReport:
     # --- a check of the step: the temperatures before removal --------------------------
     def local_figures(self, sim) -> list:
         """After the integration, before the updates (removal): the live temperature range
-        and the step's largest rise from the sources (their lists are still this step's;
-        the sum of each source's largest rate bounds any particle's sum of rates)."""
-        n = sim.particles.n_owned
-        self._before = _live_range(sim.temperature(sim.field), self.case.label, n)
+        (the watchdog's, which runs first) and the step's largest rise from the sources
+        (their lists are still this step's; the sum of each source's largest rate bounds
+        any particle's sum of rates)."""
+        self._before = self.watchdog.range
         start = sim.t_begin + (sim.step_index - 1) * sim.dt
         self._source_rise = sim.dt * sum(s.max_heating_rate(start) for s in sim.sources)
         return []
@@ -253,18 +254,6 @@ def format_summary(name: str, s: dict, out_dir: str) -> str:
     if out_dir:
         lines.append(f"  output: {out_dir}/ (diagnostics.csv, summary.json, fields.npz)")
     return "\n".join(lines)
-
-
-@njit(cache=True)
-def _live_range(field, label, n):
-    """``(max, min)`` of the live owned temperatures (-inf, inf when there are none)."""
-    hi = -np.inf
-    lo = np.inf
-    for i in range(n):
-        if label[i] != REMOVED:
-            hi = max(hi, field[i])
-            lo = min(lo, field[i])
-    return hi, lo
 
 
 @njit(cache=True)

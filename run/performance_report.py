@@ -1,0 +1,305 @@
+"""Write ``docs/performance.md`` from the CSVs the benchmarks append to.
+
+    .venv/bin/python run/performance_report.py
+
+Reads ``docs/results/``: ``bench_operator.csv`` (``run/bench_operator.py``),
+``bench_pulse.csv`` (``run/bench_pulse.py``), ``bench_laser.csv``
+(``run/bench_laser.py``), ``memory_model.csv`` (``run/memory_model.py``),
+``bench_scaling.csv`` (``run/bench_scaling.py``), ``weak_scaling.csv``
+(``run/weak_scaling.py``) and ``scheme_runtimes.csv`` (``run/bench_schemes.py``). Every
+table shows the latest measurement of each configuration, with the date and the CPU it
+was taken on; no figure on the page is typed by hand.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from results_io import read_csv  # run/, this script's own folder
+
+from psph import memory
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "docs" / "results"
+PAGE = ROOT / "docs" / "performance.md"
+
+
+def latest(name, *key):
+    """The last row of each ``key`` in ``docs/results/<name>`` (in file order)."""
+    path = RESULTS / name
+    if not path.exists():
+        return []
+    rows = {}
+    for row in read_csv(path):
+        rows[tuple(row.get(k) for k in key)] = row
+    return list(rows.values())
+
+
+def when(rows) -> str:
+    dates = sorted({r["date"] for r in rows if r.get("date")})
+    cpus = sorted({r["cpu"] for r in rows if r.get("cpu")})
+    if not dates:
+        return "(not measured yet)"
+    span = dates[0] if len(dates) == 1 else f"{dates[0]} to {dates[-1]}"
+    return f"measured {span} on {', '.join(cpus)}"
+
+
+def missing(command) -> list[str]:
+    return [f"Not measured yet: run `{command}`.", ""]
+
+
+def operator_section():
+    rows = sorted(latest("bench_operator.csv", "ranks"), key=lambda r: r["ranks"])
+    out = ["## One Laplacian application (`run/bench_operator.py`)", ""]
+    if not rows:
+        return out + missing("mpirun -n 2 .venv/bin/python run/bench_operator.py")
+    r0 = rows[0]
+    out += [
+        f"FMFS weights, Wendland quintic, h = {r0['h_over_dx']} dx, on the 203k lattice (41 x "
+        f"81 x 61, the seed's sheet at dx = 2.5 um): {r0['nnz']:,} nonzeros, "
+        f"{r0['nnz_per_row']} per row ({when(rows)}). Bytes per application: 12 per nonzero "
+        "(float64 value, 32-bit column), 16 per row (pointer, result), 8 per local particle "
+        "(the field); the triad counts 24 bytes per element, as STREAM does (the hardware "
+        "also reads the target for write-allocate, so its true traffic is higher, which is "
+        "why the ratio can exceed 1). Then again with template rows, as the laser case runs "
+        "it (below).", "",
+        "| ranks | one application | G nonzeros/s | effective GB/s | triad GB/s | ratio | "
+        "with template rows | template rows | halo exchange | neighbour lists | FMFS weights |",
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['ranks']} | {r['apply_ms']:.2f} ms | {r['gnnz_per_s']:.3f} | "
+                   f"{r['effective_gbs']:.2f} | {r['triad_gbs']:.2f} | {r['ratio']:.2f} | "
+                   f"{r['template_ms']:.2f} ms ({r['template_speedup']:.2f}x) | "
+                   f"{r['template_rows']:,} | {r['halo_ms']:.3f} ms | {r['neighbors_s']:.2f} s | "
+                   f"{r['weights_s']:.2f} s |")
+    out += ["", "```bash", ".venv/bin/python run/bench_operator.py",
+            "mpirun -n 2 .venv/bin/python run/bench_operator.py", "```", "",
+            "What makes the product fast: the weights are assembled once (the seed re-evaluates "
+            "its sums every step); the column indices are read as unsigned 32-bit integers, which "
+            "spares every load Numba's negative-index wrap-around; four partial sums per row "
+            "break the floating-point add chain, in an order fixed by the global ids so that "
+            "results do not depend on the rank count; the particles stay in lattice order, a "
+            "spatial order.", ""]
+    return out
+
+
+def pulse_section():
+    rows = latest("bench_pulse.csv", "ranks", "extra")
+    out = ["## The whole Gaussian-pulse benchmark (`run/bench_pulse.py`)", ""]
+    if not rows:
+        return out + missing(".venv/bin/python run/bench_pulse.py --ranks 2 --repeats 5")
+    out += [f"The pulse at dx = 0.25, jittered, RK4 ({when(rows)}; medians):", "",
+            "| run | particles | steps | end to end (`mpirun` start to exit) | set-up | of which "
+            "the stable step | time loop | L2 error |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['scheme']}, {r['kernel']}, h = {r['h_over_dx']} dx, {r['ranks']} "
+                   f"ranks {r['extra'] or ''} | {r['particles']:,} | {r['steps']} | "
+                   f"{r['wall_median']:.2f} s ({r['wall_min']:.2f} to {r['wall_max']:.2f}, "
+                   f"{r['repeats']} runs) | {r['setup_median']:.2f} s | "
+                   f"{r['stability_median']:.2f} s | {r['loop_median']:.3f} s | "
+                   f"{r['L2']:.3e} |")
+    out += ["", "```bash", ".venv/bin/python run/bench_pulse.py --ranks 2 --repeats 5", "```",
+            "", "`docs/gaussian-pulse.md` has the wall time of every point of the 216-run "
+            "sweep; `docs/accuracy-vs-cost.md` puts every scheme, kernel, h, dx, arrangement "
+            "and integrator on error-against-cost plots.", ""]
+    return out
+
+
+def laser_section():
+    rows = {r["run"]: r for r in latest("bench_laser.csv", "run", "ranks")}
+    out = ["## The laser case at 27k, 203k, 672k and 1.6M particles (`run/bench_laser.py`)", ""]
+    if not rows:
+        return out + missing(".venv/bin/python run/bench_laser.py")
+    runs = [r for r in rows.values() if r.get("loop") is not None]
+    out += [f"Whole `mpirun -n 2 .venv/bin/python -m psph SCENE --out DIR` commands, all four "
+            f"effects, 150 us, warm JIT cache ({when(list(rows.values()))}). The times inside "
+            "are the run summary's (the slowest rank's); halo and collectives are the "
+            "communicator's own timers; the memory is every rank's peak resident set "
+            "(`getrusage`, 10^9 bytes), summed over the ranks.", "",
+            "| run | particles | steps | whole command | set-up | loop | conduction | removal | "
+            "refresh | halo + collectives | peak memory (all ranks) | a particle | output |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        per = r["peak_gb_total"] * 1e9 / r["particles"]
+        repeats = f", median of {r['repeats']}" if r["repeats"] > 1 else ""
+        out.append(f"| {r['run']} | {r['particles']:,} | {r['steps']} | {r['wall']:.2f} s"
+                   f"{repeats} | {r['setup']:.2f} s | {r['loop']:.2f} s | {r['conduction']:.2f} s "
+                   f"| {r['removal']:.2f} s | {r['refresh']:.2f} s | "
+                   f"{r['halo'] + r['reductions']:.2f} s | {r['peak_gb_total']:.2f} GB | "
+                   f"{per / 1e3:.2f} kB | {r['output_mb']:.0f} MB, {r['snapshots']} snapshots |")
+    check = rows.get("1.6M set-up (--check)")
+    out += [""]
+    if check:
+        out += [f"The 1.6M set-up alone (`mpirun -n 2 .venv/bin/python -m psph laser_1600k "
+                f"--check`: lattice, neighbours, weights, the stable step, the effects): "
+                f"{check['wall']:.1f} s as a whole command.", ""]
+    for r in runs:
+        out.append(f"- {r['run']}: removed volume {r['removed_volume_pct']:.2f}% of the beam "
+                   f"cylinder, depth {r['penetration_depth_um']:.2f} um; chi {r['chi']} "
+                   f"(stable up to {r['chi_stable']:.3g}); {r['template_rows']:,} template "
+                   f"rows.")
+    out += ["", "```bash", ".venv/bin/python run/bench_laser.py      # all five runs",
+            ".venv/bin/python run/bench_laser.py --quick  # 27k and 203k once", "```", "",
+            "Conduction (the product with template rows, and its halo) is most of the loop; "
+            "removal (the candidate scan around the molten particles and the in-place rebuild of "
+            "their neighbours' rows) and the refresh of the laser's absorbers (column tops, void "
+            "normals) and of the loss lists take most of the rest.", ""]
+    return out
+
+
+def memory_section():
+    rows = latest("memory_model.csv", "scene", "h_over_dx", "ranks")
+    out = ["## Memory, and the estimate that refuses what cannot fit (`run/memory_model.py`)",
+           ""]
+    if not rows:
+        return out + missing(".venv/bin/python run/memory_model.py")
+    out += [f"Before it allocates, the set-up estimates the peak memory of the busiest rank "
+            f"(`psph/memory.py`): {memory.PROCESS_BASE / 1e9:.2f} GB a process, plus "
+            f"{memory.PER_PARTICLE:.0f} B a particle and {memory.PER_NEIGHBOUR:.0f} B a "
+            "neighbour of each of its particles, owned and ghost; it refuses a scene whose ranks "
+            "on one node would need more than the node has (`parallel.check_memory = false` "
+            f"skips it). Each row is a fresh three-step run, every rank's peak from the run "
+            f"summary ({when(rows)}):", "",
+            "| scene | h/dx | ranks | particles of the busiest rank (owned + ghost) | "
+            "neighbours | peak (busiest rank) | estimate | estimate / peak |",
+            "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['scene']} | {r['h_over_dx']} | {r['ranks']} | "
+                   f"{r['n_local_busiest']:,} | {r['neighbours']:.0f} | "
+                   f"{r['peak_gb_busiest']:.3f} GB | {r['estimate_gb']:.3f} GB | "
+                   f"{r['ratio']:.2f} |")
+    ratios = [r["ratio"] for r in rows]
+    out += ["", f"The estimate lies {min(ratios):.2f} to {max(ratios):.2f} times above the "
+            "measured peaks: it errs on the large side, so that it refuses only scenes that "
+            "cannot fit.", ""]
+    return out
+
+
+def scaling_section():
+    rows = sorted(latest("bench_scaling.csv", "scene", "ranks", "extra"),
+                  key=lambda r: (r["scene"], r["extra"] or "", r["ranks"]))
+    out = ["## Strong scaling of 203k (`run/bench_scaling.py`)", ""]
+    if not rows:
+        return out + missing(".venv/bin/python run/bench_scaling.py --ranks 1 2 3 4 --repeats 3")
+    out += [f"Medians of {rows[0]['repeats']} runs ({when(rows)}; ranks beyond the "
+            f"{rows[0]['cores']} cores are oversubscribed):", "",
+            "| scene | ranks | set-up (s) | loop (s) | loop speedup | conduction (s) | "
+            "removal (s) | refresh (s) | halo + collectives (s) |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        note = " (oversubscribed)" if r["ranks"] > r["cores"] else ""
+        out.append(f"| {r['scene']} {r['extra'] or ''} | {r['ranks']}{note} | {r['setup']:.2f} | "
+                   f"{r['loop']:.2f} | {r['speedup']:.2f} | {r['conduction']:.2f} | "
+                   f"{r['removal']:.2f} | {r['refresh']:.2f} | "
+                   f"{r['halo'] + r['reductions']:.2f} |")
+    out += ["", "```bash", ".venv/bin/python run/bench_scaling.py --ranks 1 2 3 4 --repeats 3",
+            "```", "", "Template rows (`numerics.template`, on by default) are what lift the "
+            "2-rank speedup: the bulk rows all carry the centre row's weights, to 1e-12, and "
+            "the product reads them from that one row, which stays in cache, streaming 4 bytes "
+            "a nonzero instead of 12; two ranks share the memory bandwidth, so they gain most "
+            "(see the operator table above). A rebuilt row leaves the template; a test checks "
+            "that the template changes no label and no temperature by more than 1e-11 over a "
+            "whole 27k run (`tests/test_sheet.py`).", ""]
+    return out
+
+
+def weak_section():
+    rows = latest("weak_scaling.csv", "scene")
+    out = ["## Weak scaling, and where slabs stop scaling (a model from measured costs)", ""]
+    if not rows:
+        return out + missing("mpirun -n 2 .venv/bin/python run/weak_scaling.py")
+    from weak_scaling import strong_table, weak_table
+
+    k = rows[-1]
+    out += [f"`mpirun -n 2 .venv/bin/python run/weak_scaling.py` measures ({when([k])}), with "
+            f"both cores busy: the work spread over the whole sheet, c = {k['c_ns']:.1f} ns a "
+            f"particle and step; the work done only around the beam (removal, the refresh of "
+            f"the effects' lists, the laser), w = {k['w_ms']:.2f} ms a step at 203k, in a zone "
+            f"{k['zone_um']:.0f} um wide of the sheet's {k['length_um']:.0f} um along the slab "
+            f"axis; the halo exchange, alpha = {k['alpha_us']:.1f} us + "
+            f"{k['beta_gbs']:.2f} GB/s; and the step's small collective, "
+            f"{k['collective_us']:.1f} us. One step of the busiest of P ranks then takes", "",
+            "    T(P) = c N / P + w s(P) + 2 (alpha + 9 g A / bandwidth) + 2 t_coll log2 P", "",
+            "with A the particles of a slab-axis plane, g = ceil(2h/dx) ghost planes, 9 bytes a "
+            "ghost (field and label) and s(P) the largest part of the beam's zone one slab "
+            "holds. Strong scaling it predicts (the beam's work scaled with the particle count):",
+            "", "| scene | ranks | spread work (ms) | beam work, busiest rank (ms) | halo + "
+            "collectives (ms) | speedup | efficiency |", "|---|---|---|---|---|---|---|"]
+    strong = strong_table(k)
+    for r in strong:
+        if r["ranks"] > 1:
+            out.append(f"| {r['scene']} | {r['ranks']} | {r['spread_ms']:.2f} | "
+                       f"{r['beam_ms']:.2f} | {r['halo_ms']:.3f} | {r['speedup']:.1f} | "
+                       f"{r['efficiency']:.2f} |")
+    limits = {r["scene"]: r["max_ranks"] for r in strong}
+    out += ["", "Slabs run out at ny / g ranks (a slab must be at least as thick as the ghost "
+            "layer): " + ", ".join(f"{v} for {s}" for s, v in limits.items()) + ". The halo is "
+            "not what stops slabs (it is a few planes whatever the rank count); the beam is: "
+            "past a few ranks, the slabs that hold the zone around the hole do all the removal "
+            "and refresh work while the others wait.", "",
+            "Weak scaling of the work spread over the sheet, 100,000 particles a rank:", "",
+            "| ranks | sheet grows along the slab axis: halo share | efficiency | grows in all "
+            "three directions: halo share | efficiency | slab thickness (planes) |",
+            "|---|---|---|---|---|---|"]
+    for r in weak_table(k):
+        if r["ranks"] > 1:
+            flag = "" if r["thickness"] >= r["ghost_planes"] else ", thinner than the ghost layer"
+            out.append(f"| {r['ranks']} | {r['along_share']:.3f} | {r['along_efficiency']:.2f} | "
+                       f"{r['iso_share']:.3f} | {r['iso_efficiency']:.2f} | "
+                       f"{r['thickness']:.1f}{flag} |")
+    out += ["", "Grown along the slab axis, slabs weak-scale almost perfectly; grown in all "
+            "three directions the cross-section, and with it the halo, grows as P^(2/3) while "
+            "the slabs thin as P^(-2/3), and a 2D or 3D decomposition is needed. Between nodes, "
+            "pass the network's latency and bandwidth (`--alpha-us`, `--beta-gbs`).", ""]
+    return out
+
+
+def schemes_section():
+    rows = latest("scheme_runtimes.csv", "resolution", "scheme")
+    out = ["## The six schemes at 27k, 203k and 1.6M (like seed figure 9; "
+           "`run/bench_schemes.py`)", ""]
+    if not rows:
+        return out + missing(".venv/bin/python run/bench_schemes.py")
+    resolutions = list(dict.fromkeys(r["resolution"] for r in rows))
+    schemes = list(dict.fromkeys(r["scheme"] for r in rows))
+    by = {(r["resolution"], r["scheme"]): r for r in rows}
+    out += [f"Every scheme inside, PSE on the surfaces, Wendland, h = 1.25 dx at all three "
+            f"resolutions, all effects, 150 us, {rows[0]['ranks']} ranks, the whole `mpirun ... "
+            f"python -m psph` command ({when(rows)}). The seed's runtimes are from its tables 4 "
+            "and 6 (serial, Wendland, h = 1.25 dx); its 1.6M runtimes are drawn in its figure 9 "
+            "but not printed.", "",
+            "| scheme | " + " | ".join(f"{res} psph: wall (set-up + loop) | {res} seed"
+                                      for res in resolutions) + " |",
+            "|---" * (1 + 2 * len(resolutions)) + "|"]
+    for s in schemes:
+        cells = []
+        for res in resolutions:
+            r = by.get((res, s))
+            cells.append(f"{r['wall']:.1f} s ({r['setup']:.1f} + {r['loop']:.1f})" if r else "")
+            cells.append(f"{r['seed_runtime']} s" if r and r["seed_runtime"] is not None else "-")
+        out.append(f"| {s} | " + " | ".join(cells) + " |")
+    out += ["", "![scheme runtimes](figures/scheme_runtimes.png)", "",
+            "The schemes differ only in the set-up: psph assembles the weights once, and the "
+            "loop then costs the same for every scheme, one product over the same nonzeros. The "
+            "seed's runtime, which re-evaluates its sums every step, is ordered by the scheme's "
+            "cost.", ""]
+    return out
+
+
+def main():
+    lines = ["# Performance", "",
+             "Generated by `.venv/bin/python run/performance_report.py` from the CSVs under "
+             "`docs/results/` that the benchmarks append to (do not edit by hand). Every table "
+             "says when and on which CPU it was measured; the machine is shared and noisy, so "
+             "the figures are medians where a benchmark repeats, and each ratio is taken within "
+             "one run. Run the commands after `source run/env.sh` (one Numba thread per rank, "
+             "warm JIT cache).", ""]
+    for section in (operator_section, pulse_section, laser_section, memory_section,
+                    scaling_section, weak_section, schemes_section):
+        lines += section()
+    PAGE.write_text("\n".join(lines).rstrip() + "\n")
+    print(PAGE)
+
+
+if __name__ == "__main__":
+    main()
