@@ -29,7 +29,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m psph", description=__doc__.split("\n\n")[0])
+    p = _Parser(prog="python -m psph",
+                description="Run a psph scene (a TOML file or a built-in scene; --list shows "
+                            "them) on one rank or under mpirun. Bad input exits with status 2, "
+                            "a watchdog stop with status 3.")
     p.add_argument("scene", nargs="?", default=None,
                    help=f"scene file or built-in name (default: {DEFAULT_SCENE})")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",

@@ -159,7 +159,7 @@ class Simulation:
             for array in self._halo_after_updates:
                 self.halo.update(array)
             t1 = time.perf_counter()
-            self.timers[self.updates[-1].name] += t1 - t2
+            self.timers["labels"] += t1 - t2  # the halo of what the updates wrote
             for source in self.sources:
                 source.refresh(self.context.changed)
             self.context.changed[:] = False

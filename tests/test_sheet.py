@@ -207,3 +207,24 @@ def test_template_rows_change_the_speed_not_the_result():
     np.testing.assert_array_equal(a["label"], b["label"])
     live = a["label"] != labels.REMOVED
     np.testing.assert_allclose(a["temperature"][live], b["temperature"][live], rtol=1e-11)
+
+
+def test_the_validity_bar_can_fail():
+    """The bar bounds the temperatures *before* removal (after it, nothing above T_m is
+    left to see): a real 27k run passes with its pre-removal maximum above T_m, and the
+    same summary with that maximum, or the minimum, moved past the bound fails."""
+    from psph.studies.validity import violations
+
+    cfg = config("laser_27k", "time.end=40e-6", "effects.laser.end=40e-6")
+    s = run_case(cfg, SELF)["summary"]
+    ex = s["extremes"]
+    t_m = cfg.material.melting_temperature
+    assert ex["max_temperature_before_removal"] > t_m >= ex["max_temperature"]
+    assert violations(s, cfg) == []
+    too_hot = {**s, "extremes": {**ex, "max_temperature_before_removal":
+                                 t_m + ex["max_source_rise"] + 1.0}}
+    too_cold = {**s, "extremes": {**ex, "min_temperature_before_removal": 298.0}}
+    broken = {**s, "extremes": {**ex, "max_temperature_before_removal": float("nan")}}
+    assert "before removal" in violations(too_hot, cfg)[0]
+    assert "fell below 299" in violations(too_cold, cfg)[0]
+    assert "not finite" in violations(broken, cfg)[0]

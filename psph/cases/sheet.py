@@ -84,7 +84,8 @@ class SheetCase(Case):
         SURFACE labels, rows on one-sided supports at the walls (``walls = "one_sided"``)
         and rows whose support lost a particle (``truncated_rows = "surface_scheme"``).
         The one rule for set-up, removal and checkpoint restore."""
-        return labels.is_surface(self.label[rows]) | self.one_sided_rows[rows] | self.truncated[rows]
+        return (labels.is_surface(self.label[rows]) | self.one_sided_rows[rows]
+                | self.truncated[rows])
 
     def rebuild_rows(self, rows, alive, cut=None):
         """Re-assemble ``rows`` over their live neighbours after labels changed
@@ -154,7 +155,8 @@ class SheetCase(Case):
         gone = label == labels.REMOVED
         mine = np.ones(n, dtype=bool) if self.config.output.all_particles else ~gone
         p = sim.particles
-        particles = {"position": p.positions[:n][mine], "temperature": sim.field[:n][mine],
+        particles = {"position": p.positions[:n][mine],
+                     "temperature": sim.temperature(sim.field)[:n][mine],
                      "label": label[mine], "gid": p.gid[:n][mine]}
         if self.config.output.all_particles:
             particles["live"] = (~gone).astype(np.uint8)
