@@ -92,8 +92,9 @@ def pulse_section():
             "| run | particles | steps | end to end (`mpirun` start to exit) | set-up | of which "
             "the stable step | time loop | L2 error |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['scheme']}, {r['kernel']}, h = {r['h_over_dx']} dx, {r['ranks']} "
-                   f"ranks {r['extra'] or ''} | {r['particles']:,} | {r['steps']} | "
+        label = f"{r['scheme']}, {r['kernel']}, h = {r['h_over_dx']} dx, {r['ranks']} ranks"
+        out.append(f"| {label}{' ' + r['extra'] if r['extra'] else ''} | {r['particles']:,} | "
+                   f"{r['steps']} | "
                    f"{r['wall_median']:.2f} s ({r['wall_min']:.2f} to {r['wall_max']:.2f}, "
                    f"{r['repeats']} runs) | {r['setup_median']:.2f} s | "
                    f"{r['stability_median']:.2f} s | {r['loop_median']:.3f} s | "
@@ -193,14 +194,27 @@ def scaling_section():
                    f"{r['removal']:.2f} | {r['refresh']:.2f} | "
                    f"{r['halo'] + r['reductions']:.2f} |")
     out += ["", "```bash", ".venv/bin/python run/bench_scaling.py --ranks 1 2 3 4 --repeats 3",
-            "```", "", "Template rows (`numerics.template`, on by default) are what lift the "
-            "2-rank speedup: the bulk rows all carry the centre row's weights, to 1e-12, and "
-            "the product reads them from that one row, which stays in cache, streaming 4 bytes "
-            "a nonzero instead of 12; two ranks share the memory bandwidth, so they gain most "
-            "(see the operator table above). A rebuilt row leaves the template; a test checks "
-            "that the template changes no label and no temperature by more than 1e-11 over a "
-            "whole 27k run (`tests/test_sheet.py`).", ""]
-    return out
+            "```", ""]
+    return out + template_paragraph()
+
+
+def template_paragraph():
+    """What the template rows do, and whether they paid on the CPUs measured."""
+    rows = sorted(latest("bench_operator.csv", "cpu", "ranks"), key=lambda r: (r["cpu"], r["ranks"]))
+    text = ("**Template rows** (`numerics.template`, on by default): the bulk rows all carry "
+            "the centre row's weights, to 1e-12, and the product reads them from that one row, "
+            "which stays in cache, streaming 4 bytes a nonzero instead of 12. A rebuilt row "
+            "leaves the template; a test checks that the template changes no label and no "
+            "temperature by more than 1e-11 over a whole 27k run (`tests/test_sheet.py`). "
+            "Whether it pays depends on the CPU: ")
+    parts = [f"{r['template_speedup']:.2f} times as fast on {r['ranks']} rank(s) of the "
+             f"{r['cpu']} ({r['date']}), where the plain product reaches {r['ratio']:.2f} of "
+             f"the triad bandwidth" for r in rows]
+    verdict = ("fewer bytes help a product that is limited by memory traffic; one that falls "
+               "well short of the bandwidth is limited by its instruction stream, and there the "
+               "template's second loop costs a little")
+    return [text + "; ".join(parts) + f" (`run/bench_operator.py`). {verdict[0].upper()}"
+            f"{verdict[1:]}.", ""]
 
 
 def weak_section():
