@@ -22,6 +22,16 @@ pairs are not touched, and exchange no energy that could be conserved).
 Cost in accuracy: an interior row next to a surface row loses its scheme's exactness on
 the cross entries (the surface rows are zeroth-order already); ``physics-models.md``
 measures the surface temperature under a Gaussian flux with both couplings.
+``coupling = "average"`` is for the corrected schemes (RKPM, CSPM, ICSPM), whose own
+weights are not symmetric where a support is cut (next to a face, the hole, or rows of
+the other set): every pair takes the mean of its two rows' conductances,
+``V_i w_ij = V_j w_ji = (V_i w^own_ij + V_j w^own_ji) / 2`` (:func:`average`). The
+operator becomes ``V^-1 K`` with ``K`` symmetric and of zero row sums, so energy is
+conserved to round-off and the spectrum is real; it keeps no growing mode on the sheet
+(intact and after removal, mirror and one-sided walls; ``tests/test_hard_spectra.py``).
+Each row's own weights are kept (``operator.own``); a pair with a ghost needs the
+ghost's own row, which its owner sends (:func:`average`, one exchange with each peer,
+only for the pairs that touch a row rebuilt since the last call).
 ``coupling = "rows"`` is the seed's: every row its own scheme's weights.
 """
 
@@ -31,17 +41,18 @@ import numpy as np
 from numba import njit
 
 from psph.csr import gather_rows
+from psph.labels import neighbours_of
 from psph.schemes import CONSERVATIVE
 from psph.schemes.assemble import assemble_weights
 
-COUPLINGS = ("auto", "pairs", "rows")
+COUPLINGS = ("auto", "pairs", "average", "rows")
 
 PAIR_SAFE = frozenset({"BSH", "PSE", "FMFS"})
 """Interior schemes whose rows stay free of growing modes with the pair coupling. RKPM,
 CSPM and ICSPM are not among them: with the PSE weight on their cross pairs the sheet's
 operator grows (rightmost eigenvalue +5.6e-3 of the spectral radius for CSPM and ICSPM
 with the cubic spline at h = 1.5 dx, +3.2e-3 for RKPM, on a 60 um cube;
-``tests/test_hard_spectra.py``), so ``"auto"`` keeps their rows' own coupling."""
+``tests/test_hard_spectra.py``), so ``"auto"`` gives them the averaged conductances."""
 
 FALLBACK = "PSE"
 
@@ -50,21 +61,41 @@ SURFACE_SET = np.int8(1)
 NO_ROW = np.int8(-1)
 
 
-def resolve(coupling: str, scheme: str) -> str:
-    """The coupling a scene's ``numerics.coupling`` means for an interior ``scheme``:
-    ``"auto"`` is ``"pairs"`` for :data:`PAIR_SAFE`, ``"rows"`` for the others."""
+AVERAGE_GROWS = {("RKPM", "cubic_spline", 1.25, "one_sided"): 2.7e-2}
+"""Configurations ``(scheme, kernel, h/dx, walls)`` whose averaged conductances were
+measured to grow a mode (rightmost eigenvalue over the spectral radius), on the 60 um
+cube of the sheet at the rows two cells from a corner (cut by three one-sided faces);
+``"auto"`` keeps their rows' own weights (``tests/test_hard_spectra.py``). Every other
+corrected configuration on that cube, intact and after removal, stays at round-off."""
+
+
+def _key(num):
+    return (num.scheme, num.kernel, float(num.h_over_dx), getattr(num, "walls", None))
+
+
+def resolve(coupling: str, num) -> str:
+    """The coupling that ``num.coupling`` means for the numerics ``num``: ``"auto"`` is
+    ``"pairs"`` for an interior scheme of :data:`PAIR_SAFE`, ``"average"`` for the
+    others, but ``"rows"`` in the configurations of :data:`AVERAGE_GROWS`."""
     if coupling == "auto":
-        return "pairs" if scheme in PAIR_SAFE else "rows"
+        if num.scheme in PAIR_SAFE:
+            return "pairs"
+        return "rows" if _key(num) in AVERAGE_GROWS else "average"
     return coupling
 
 
-def growth_warning(coupling: str, scheme: str) -> str | None:
-    """The warning for a pair coupling that leaves growing modes (None if it does not)."""
-    if coupling == "pairs" and scheme not in PAIR_SAFE:
-        return (f"numerics.coupling = 'pairs' with numerics.scheme = {scheme!r}: the cross "
-                f"pairs' PSE weights leave growing modes next to the surface rows of a "
-                f"{scheme} operator; use coupling = 'auto' (each row its own weights) or "
-                f"a scheme of {', '.join(sorted(PAIR_SAFE))}")
+def growth_warning(coupling: str, num) -> str | None:
+    """The warning for a coupling that leaves growing modes (None if it does not)."""
+    if coupling == "pairs" and num.scheme not in PAIR_SAFE:
+        return (f"numerics.coupling = 'pairs' with numerics.scheme = {num.scheme!r}: the "
+                f"cross pairs' PSE weights leave growing modes next to the surface rows of "
+                f"a {num.scheme} operator; use coupling = 'auto' (the averaged "
+                f"conductances) or a scheme of {', '.join(sorted(PAIR_SAFE))}")
+    if coupling == "average" and _key(num) in AVERAGE_GROWS:
+        return (f"numerics.coupling = 'average' with {num.scheme}, {num.kernel}, "
+                f"h_over_dx = {num.h_over_dx:g} and one-sided walls grows a mode (measured "
+                f"{AVERAGE_GROWS[_key(num)]:.1e} of the spectral radius); use coupling = "
+                f"'auto' (each row its own weights here)")
     return None
 
 
@@ -151,3 +182,99 @@ def flipped_columns(op, halo, n_owned):
     owned = np.flatnonzero(op.flipped)
     op.flipped[:] = False
     return owned, ghosts
+
+
+# --- averaged conductances (coupling = "average") ---------------------------------------
+
+def average(op, halo, volume) -> np.ndarray:
+    """Give every pair that touches a row rebuilt since the last call (``op.touched``:
+    all rows after the assembly) the mean of its two rows' own conductances, in
+    ``op.val`` (from ``op.own``); the pairs with a ghost get the ghost's own conductance
+    from its owner, one message each way with each peer. Collective. Returns the owned
+    rows whose weights changed (they leave the template)."""
+    n = op.n_rows
+    touched = np.zeros(volume.shape[0], dtype=np.bool_)
+    touched[:n] = op.touched
+    if halo is not None:
+        halo.update(touched)
+    rows = np.flatnonzero(op.touched)
+    candidates = neighbours_of(op.ptr, op.end, op.col, rows, n)
+    _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, candidates, touched, n)
+    hit = np.zeros(n, dtype=np.bool_)
+    hit[candidates] = True
+    if halo is not None and halo.peers:
+        sends = {}
+        for p in halo.peers:
+            block = halo.recv_slice[p]
+            send = halo.send_index[p]
+            size = int(np.sum(op.end[send] - op.ptr[send]))
+            out = np.empty((size, 3))
+            used = _outgoing(op.ptr, op.end, op.col, op.own, volume, send, block.start,
+                             block.stop, touched, out)
+            sends[p] = out[:used]
+        for p, got in halo.swap(sends).items():
+            _incoming(op.ptr, op.end, op.col, op.own, volume, op.val, halo.send_index[p],
+                      halo.recv_slice[p].start, got, hit)
+    op.touched[:] = False
+    changed = np.flatnonzero(hit)
+    op.regular[changed] = False
+    return changed
+
+
+@njit(cache=True)
+def _slot_of(ptr, end, col, i, j):
+    for k in range(ptr[i], end[i]):
+        if col[k] == j:
+            return k
+    return -1
+
+
+@njit(cache=True)
+def _average_owned(ptr, end, col, own, volume, val, rows, touched, n_owned):
+    """The slots of ``rows`` that touch a touched row: a touched row's slots restart
+    from its own weights, and a pair of two owned rows takes their mean conductance
+    (a pair with a ghost is finished by :func:`_incoming`)."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(ptr[i], end[i]):
+            j = col[k]
+            if not (touched[i] or touched[j]):
+                continue
+            if j >= n_owned:
+                if touched[i]:
+                    val[k] = own[k]
+                continue
+            m = _slot_of(ptr, end, col, j, i)
+            if m < 0:  # row j does not list i (it is not updated): i keeps its own weight
+                val[k] = own[k]
+            else:
+                val[k] = 0.5 * (volume[i] * own[k] + volume[j] * own[m]) / volume[i]
+
+
+@njit(cache=True)
+def _outgoing(ptr, end, col, own, volume, send, start, stop, touched, out):
+    """The own conductances a peer needs: ``(position of the row in send, position of the
+    column in the peer's block, V_j w_jc)`` for the rows sent to the peer and their
+    columns in the peer's ghost block, where either side was touched."""
+    used = 0
+    for a in range(send.shape[0]):
+        j = send[a]
+        for k in range(ptr[j], end[j]):
+            c = col[k]
+            if start <= c < stop and (touched[j] or touched[c]):
+                out[used, 0] = a
+                out[used, 1] = c - start
+                out[used, 2] = volume[j] * own[k]
+                used += 1
+    return used
+
+
+@njit(cache=True)
+def _incoming(ptr, end, col, own, volume, val, send, start, got, hit):
+    """A peer's own conductances into the mean conductance of the pairs they close."""
+    for n in range(got.shape[0]):
+        i = send[int(got[n, 1])]
+        k = _slot_of(ptr, end, col, i, start + int(got[n, 0]))
+        if k >= 0:
+            val[k] = 0.5 * (volume[i] * own[k] + got[n, 2]) / volume[i]
+            hit[i] = True

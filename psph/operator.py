@@ -71,8 +71,9 @@ class LaplacianOperator:
     template: np.ndarray | None = None  # weights shared by the regular rows (none: empty)
     regular: np.ndarray | None = None  # bool per owned row: its weights are the template's
     blend_fallback: np.ndarray | None = None  # bool per owned row: the blend's partner fell back
-    coupling: str = "rows"  # "pairs": cross pairs share one conductance (psph.coupling)
+    coupling: str = "rows"  # "pairs", "average": pairs share one conductance (psph.coupling)
     column_set: np.ndarray | None = None  # int8 per local particle: 0 interior, 1 surface, -1
+    own: np.ndarray | None = None  # "average": the rows' own weights, aligned with val
 
     def __post_init__(self):
         if self.template is None:
@@ -82,6 +83,7 @@ class LaplacianOperator:
         if self.blend_fallback is None:
             self.blend_fallback = np.zeros(self.n_rows, dtype=np.bool_)
         self.flipped = np.zeros(self.n_rows, dtype=np.bool_)  # rows whose set changed
+        self.touched = np.zeros(self.n_rows, dtype=np.bool_)  # own weights changed ("average")
         self._ghost_rows = None
 
     @property
@@ -190,6 +192,9 @@ class LaplacianOperator:
         w = np.zeros(sub_col.shape[0])
         self._assemble(positions, volume, sub_ptr, sub_col, live_rows, w)
         scatter_rows(sub_ptr, w, self.ptr, self.val, live_rows)
+        if self.own is not None:  # the mean conductances follow in coupling.average
+            scatter_rows(sub_ptr, w, self.ptr, self.own, live_rows)
+            self.touched[rows] = True
 
     def _assemble(self, positions, volume, ptr, col, rows, w):
         """Weights of ``rows`` (by their surface flag) into ``w``, aligned with ``col``."""
@@ -345,8 +350,9 @@ def assemble_operator(
         (:func:`psph.schemes.stability.blend_for` removes growing modes).
     coupling_rule, column_set:
         ``"pairs"``: pairs of rows of different sets share one conductance, so energy is
-        conserved whatever the schemes (:mod:`psph.coupling`); ``"rows"``: each row its
-        own scheme's weights. ``column_set`` (int8 over the local particles: 0 interior,
+        conserved whatever the schemes (:mod:`psph.coupling`); ``"average"``: every pair
+        takes the mean of its rows' conductances once :func:`psph.coupling.average` has
+        run (the set-up calls it); ``"rows"``: each row its own scheme's weights. ``column_set`` (int8 over the local particles: 0 interior,
         1 surface, -1 not updated) gives the ghosts' sets; None on one rank without
         ghosts derives it from ``active_rows`` and ``surface_rows``.
     """
@@ -381,6 +387,9 @@ def assemble_operator(
         column_set=np.array(column_set, dtype=np.int8),
     )
     op._assemble(positions, volume, ptr, col, rows, op.val)
+    if coupling_rule == "average":  # the set-up averages (coupling.average, collective)
+        op.own = op.val.copy()
+        op.touched[rows] = True
     return op
 
 

@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from psph import memory, spectrum
-from psph.coupling import growth_warning, resolve, row_sets
+from psph.coupling import average, growth_warning, resolve, row_sets
 from psph.errors import SetupError, UnstableStep
 from psph.integrate import diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import SUPPORT_FACTOR
@@ -142,16 +142,18 @@ def discretise(plan: Plan, comm, check=True):
         particles.positions, particles.volume, neighbors, num.scheme, num.kernel, h, dx,
         active_rows=rows.active, cond_limit=num.cond_limit, surface_rows=rows.surface,
         surface_scheme=plan.surface_scheme, mirror=plan.mirror, blend=blend,
-        coupling_rule=resolve(num.coupling, num.scheme),
+        coupling_rule=resolve(num.coupling, num),
         column_set=np.concatenate([owned_sets, halo.ghosts_of(owned_sets)]),
     )
     del neighbors
+    if operator.own is not None:
+        average(operator, halo, particles.volume)
     if rows.use_template:
         share_template(operator, rows.template, comm)
     t_weights = time.perf_counter()
     warning = untreated_modes(num.scheme, num.kernel, num.h_over_dx, plan.cloud,
                               num.stabilise, plan.one_sided_scheme) or growth_warning(
-                                  num.coupling, num.scheme)
+                                  num.coupling, num)
     if warning and comm.is_root:  # the same on every rank: say it once
         logger(comm).warning(warning)
     marks = {"start": t_start, "lattice": t_lattice, "neighbors": t_neighbors,

@@ -217,9 +217,10 @@ def coupling_change(rows) -> list[str]:
            f"median of {d[len(d) // 2]:.2f} and at most {abs(worst[0]):.2f} points "
            f"({worst[1]['resolution']}, {worst[1]['kernel']}, {worst[1]['scheme']}, h = "
            f"{worst[1]['h_over_dx']} dx: {worst[2]['removed_volume_pct']:.2f} -> "
-           f"{worst[1]['removed_volume_pct']:.2f} %). RKPM, CSPM and ICSPM keep their rows' "
-           f"coupling: {sum(1 for c in moved if c[1]['scheme'] in ('RKPM', 'CSPM', 'ICSPM'))} "
-           f"of them moved.", "",
+           f"{worst[1]['removed_volume_pct']:.2f} %). Of them, "
+           f"{sum(1 for c in moved if c[1]['scheme'] in ('RKPM', 'CSPM', 'ICSPM'))} are RKPM, "
+           f"CSPM and ICSPM runs, whose pairs now take the mean of their rows' conductances "
+           f"(`\"average\"`).", "",
            "| resolution | kernel | scheme | h/dx | removed volume before (%) | now (%) | "
            "residual before | now |", "|---|---|---|---|---|---|---|---|"]
     for delta, r, o in changes:
@@ -287,8 +288,9 @@ def markdown(rows, elapsed, ranks) -> str:
     out += ["## Energy residual and conditioning", "",
             "The relative energy residual |absorbed - stored - lost - removed| / absorbed of "
             "each run: round-off where the pair coupling joins the rows (BSH, PSE and FMFS "
-            "inside, `numerics.coupling = \"auto\"`); RKPM, CSPM and ICSPM keep each row's "
-            "own weights, and their residual measures the mixing with the PSE surface rows.",
+            "inside, `numerics.coupling = \"auto\"`) and where the averaged conductances do "
+            "(RKPM, CSPM and ICSPM); the one configuration that keeps each row's own weights "
+            "(RKPM, cubic spline, h = 1.25 dx, only with one-sided walls) does not run here.",
             "",
             "| resolution | kernel | scheme | h = dx | h = 1.25 dx | h = 1.5 dx |", "|---|---|---|---|---|---|"]
     for (res, kernel) in SEED:

@@ -18,12 +18,11 @@
    1.5 ms (ten times), all effects on, checked like the laser study
    (:mod:`psph.studies.validity`: finite; no live particle below min(T_0, T_inf) - 1 K;
    before removal, none above T_m + the largest one-step rise the sources give), and the energy
-   ledger's residual. The corrected schemes are not conservative, so the ledger does not
-   close exactly; the bound on its drift: over the second half of the run (long after
-   the pulse, which ends at 150 us) the relative residual changes by at most
-   :data:`RESIDUAL_GROWTH` of its value at half time: it is a truncation error made
-   while the gradients are steep (the pulse and the removal just after it), and must
-   not keep growing.
+   ledger's residual, which the averaged conductances of the corrected schemes
+   (``numerics.coupling = "auto"``) keep at round-off (below :data:`ROUND_OFF`). A run
+   whose residual is above it (``coupling = "rows"``, each row its own weights) must not
+   let it drift: over the second half of the run (long after the pulse, which ends at
+   150 us) it may change by at most :data:`RESIDUAL_GROWTH` of its value at half time.
 
 Writes ``docs/results/long_runs_pulse.csv``, ``docs/results/long_runs_laser.csv``,
 ``docs/figures/long_runs.png`` and ``docs/long-runs.md``.
@@ -60,6 +59,7 @@ LASER_FIELDS = ["resolution", "kernel", "scheme", "h_over_dx", "time_end", "step
                 "residual_at_half_time", "relative_residual", "residual_growth", "valid",
                 "time_loop"]
 RESIDUAL_GROWTH = 0.1
+ROUND_OFF = 1e-12  # a residual below it is round-off (the averaged conductances): no drift bar
 MELTING = psph.load("laser_27k").config.material.melting_temperature  # the bound's T_m, K
 LASER_ENDS = {"27k": 1.5e-3, "203k": 450e-6}
 
@@ -97,7 +97,8 @@ def run_laser(comm, res, kernel, scheme, h):
     half = min(result["series"], key=lambda r: abs(r["time"] - 0.5 * LASER_ENDS[res]))
     r0, r1 = half["relative_residual"], s["energy"]["relative_residual"]
     growth = (r1 - r0) / abs(r0) if r0 else r1
-    valid = validity(s, scene.config) and abs(growth) <= RESIDUAL_GROWTH
+    drift_ok = abs(r1) <= ROUND_OFF or abs(growth) <= RESIDUAL_GROWTH
+    valid = validity(s, scene.config) and drift_ok
     return {"resolution": res, "kernel": kernel, "scheme": scheme, "h_over_dx": h,
             "time_end": LASER_ENDS[res], "steps": s["steps"], "chi": s["stability"]["chi"],
             "removed_volume_pct": s["removed_volume_pct"],
@@ -261,10 +262,12 @@ def markdown(pulses, lasers, elapsed, ranks) -> str:
             "at the end of every step, before removal, none above T_m + the largest rise the "
             "sources alone give in one step; over the second half of the run the energy "
             "ledger's relative residual "
-            f"changes by at most {RESIDUAL_GROWTH:.0%} of its value at half time). The "
-            "residual is not zero because the corrected schemes are not conservative; it is "
-            "made while the gradients are steep (the pulse, 0 to 150 us, and the removal "
-            "just after it) and hardly changes afterwards.",
+            f"is below {ROUND_OFF:.0e}, or changes by at most {RESIDUAL_GROWTH:.0%} of its "
+            "value at half time over the second half of the run). The averaged conductances "
+            "of the corrected schemes (`numerics.coupling = \"auto\"`, `psph/coupling.py`) "
+            "keep the residual at round-off; with each row its own weights "
+            "(`coupling = \"rows\"`) it was 5e-3 to 5e-2, made while the gradients are "
+            "steep and hardly changing afterwards.",
             "",
             "| particles | kernel | scheme | h/dx | end (us) | steps | chi | removed (%) | "
             "min T (K) | max T before removal (K) | bound: T_m + largest source rise (K) | "

@@ -20,6 +20,8 @@ import pathlib
 import sys
 import tomllib
 
+import numpy as np
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "run"))
 
@@ -96,18 +98,25 @@ def coupling_section():
            "field: the pair contributions cancel. It is kept on every rank (the rows' sets "
            "travel through the halo) and through removal (the rows that list a particle "
            "that changed set are re-coupled after every step) and restart (bit for bit). "
-           "RKPM, CSPM and ICSPM keep each row's own weights (`\"rows\"`, the seed's): with "
-           "the PSE weight on their cross pairs the operator grows (`tests/test_hard_spectra.py`).",
+           "RKPM, CSPM and ICSPM, whose own weights are not symmetric where a support is "
+           "cut, get the averaged conductances instead (`\"average\"`): every pair takes "
+           "`V_i w_ij = V_j w_ji = (V_i w_ij^own + V_j w_ji^own) / 2`, the ghosts' own "
+           "conductances sent by their owners; the PSE weight on their cross pairs would "
+           "grow modes, the averaged ones do not (`tests/test_hard_spectra.py`; the one "
+           "exception measured, RKPM with the cubic spline at h = 1.25 dx and one-sided "
+           "walls, keeps its rows' own weights). The residual of every scheme, kernel and "
+           "h/dx at 27k and 203k is in the 72-run study ([laser-study.md](laser-study.md)).",
            ""]
     energy = RESULTS / "coupling_energy.csv"
     if energy.exists():
         rows = read_csv(energy)
-        out += ["### Energy residual of the drilling scenes (FMFS inside, PSE on the surface "
-                "rows, removal on)", "",
-                "| particles | coupling | relative residual | removed volume (%) | "
-                "depth (um) | loop (s) |", "|---|---|---|---|---|---|"]
+        out += ["### Energy residual of the drilling scenes (PSE on the surface rows, "
+                "removal on)", "",
+                "| interior scheme | particles | coupling | relative residual | removed volume "
+                "(%) | depth (um) | loop (s) |", "|---|---|---|---|---|---|---|"]
         for r in rows:
-            out.append(f"| {r['particles']:,} | {r['resolved']} | {r['relative_residual']:.2e} "
+            out.append(f"| {r.get('scheme', 'FMFS')} | {r['particles']:,} | {r['resolved']} | "
+                       f"{r['relative_residual']:.2e} "
                        f"| {r['removed_volume_pct']:.2f} | {r['penetration_depth_um']:.2f} | "
                        f"{r['loop_s']:.1f} |")
         out += ["", "`run/coupling_study.py --parts energy`, 2 ranks.", ""]
@@ -121,10 +130,11 @@ def coupling_section():
                 "(`psph.studies.verification.gaussian_spot`). The old coupling creates "
                 "energy at the face (its residual) and its error stalls; the new one "
                 "converges at first order.", "",
-                "| coupling | dx (um) | particles | rise (K) | exact (K) | error | order | "
-                "energy residual |", "|---|---|---|---|---|---|---|---|"]
+                "| scheme | coupling | dx (um) | particles | rise (K) | exact (K) | error | "
+                "order | energy residual |", "|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
-            out.append(f"| {r['resolved']} | {r['dx_um']:g} | {r['particles']:,} | "
+            out.append(f"| {r.get('scheme', 'FMFS')} | {r['resolved']} | {r['dx_um']:g} | "
+                       f"{r['particles']:,} | "
                        f"{r['rise_K']:.1f} | {r['exact_K']:.1f} | {r['error']:.4f} | "
                        f"{fmt(r['order'], '.2f')} | {r['relative_residual']:.1e} |")
         out += ["", "`run/coupling_study.py --parts spot`, 2 ranks.", ""]
@@ -150,71 +160,88 @@ def verify_section():
     return out
 
 
+def power_fit(dxs, values):
+    """``(p, v_inf)`` of the least-squares fit ``v = v_inf + C dx^p`` over every
+    resolution (p scanned from 0.1 to 8; for each p, v_inf and C are linear)."""
+    x, y = np.asarray(dxs, float), np.asarray(values, float)
+    best = None
+    for p in np.linspace(0.1, 8.0, 791):
+        a = np.column_stack([np.ones_like(x), x**p])
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        err = float(np.sum((a @ coef - y) ** 2))
+        if best is None or err < best[0]:
+            best = (err, float(p), float(coef[0]))
+    return best[1], best[2]
+
+
+def ladder(rows, extra, model):
+    """The model's runs at h = 1.5 dx (27k, 203k, 672k, and 1.6M from ``--tag h15``), and
+    its 1.6M run at the seed's h = 1.25 dx (None if absent)."""
+    mine = {r["size"]: r for r in rows if r["model"] == model}
+    seq = [mine[s] for s in SIZES[:3] if s in mine]
+    seq += [r for r in extra if r["model"] == model]
+    return seq, mine.get("1600k")
+
+
 def convergence_section():
     path = RESULTS / "physics_convergence.csv"
     out = ["## 3. Convergence of the drilling result", "",
-           "The seed's case at its four resolutions (`run/physics_study.py`): the front "
-           "velocity is the slope of the mean removed depth within 12.5 um of the axis "
-           "against time, fitted over 20% to 80% of the smallest final depth of the model's "
-           "runs (the same depths at every resolution; it moves by a particle's volume over "
-           "tens of columns, not by a whole dx). The 1.6M runs use h = 1.25 dx, as "
-           "`laser_1600k`. The order is that of successive differences over three "
-           "resolutions (the change is relative to the finer run; a dash where the successive "
-           "differences do not shrink faster than a positive power of the spacing allows). "
-           "The order is given against dx and against h, since the 1.6M run has the smaller "
-           "h/dx.", ""]
+           "The seed's case at its four resolutions (`run/physics_study.py`), all at "
+           "h = 1.5 dx (the 1.6M runs once more at the seed's h = 1.25 dx, as `laser_1600k`: "
+           "the last row of each table, outside the sequence). The front velocity is the "
+           "slope of the mean removed depth within 12.5 um of the axis against time, fitted "
+           "over 20% to 80% of the smallest final depth of the model's runs (the same "
+           "depths at every resolution; it moves by a particle's volume over tens of "
+           "columns, not by a whole dx). Orders of the front velocity: **ratio 2**, the "
+           "three-grid order `log2(d12 / d23)` of dx = 5, 2.5 and 1.25 um (27k, 203k, "
+           "1.6M); **successive**, that of each three successive resolutions (unequal "
+           "ratios; a dash where the differences change sign or shrink more slowly than any "
+           "positive power of dx allows); **fit**, the least-squares `v = v_inf + C dx^p` "
+           "over the four. The change is relative to the finer run.", ""]
     if not path.exists():
         return out
     rows = read_csv(path)
+    extra_path = RESULTS / "physics_convergence_h15.csv"
+    extra = read_csv(extra_path) if extra_path.exists() else []
     models = list(dict.fromkeys(r["model"] for r in rows))
     for model in models:
-        mine = [r for r in rows if r["model"] == model]
-        mine.sort(key=lambda r: SIZES.index(r["size"]))
-        dxs = [r["dx_um"] for r in mine]
-        hs = [r["dx_um"] * r["h_over_dx"] for r in mine]
-        v = [r["velocity_m_s"] for r in mine]
-        vol = [r["removed_volume_pct"] for r in mine]
-        by_dx = observed_orders(dxs, v) if None not in v else []
-        by_h = observed_orders(hs, v) if None not in v else []
-        out += [f"### {model}", "",
-                "| particles | dx (um) | h (um) | front velocity (m/s) | change | order (dx) | "
-                "order (h) | removed volume at 150 us (%) | change | mean depth (um) | axis "
-                "depth (um) | residual | loop (s) |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-        for k, r in enumerate(mine):
-            dv = (v[k] - v[k - 1]) / v[k] if k and v[k] and v[k - 1] else None
-            dvol = (vol[k] - vol[k - 1]) / vol[k] if k and vol[k] else None
-            o_dx = by_dx[k - 2] if k >= 2 and len(by_dx) > k - 2 else None
-            o_h = by_h[k - 2] if k >= 2 and len(by_h) > k - 2 else None
-            out.append(f"| {r['particles']:,} | {r['dx_um']:.3g} | {hs[k]:.3g} | "
-                       f"{fmt(r['velocity_m_s'], '.4f')} | {fmt(dv, '+.1%')} | "
-                       f"{fmt(o_dx, '.2f')} | {fmt(o_h, '.2f')} | "
-                       f"{r['removed_volume_pct']:.2f} | {fmt(dvol, '+.1%')} | "
-                       f"{r['mean_depth_um']:.2f} | {r['depth_um']:.2f} | "
-                       f"{r['relative_residual']:.1e} | {r['loop_s']:.1f} |")
-        out.append("")
-    extra = RESULTS / "physics_convergence_h15.csv"
-    if extra.exists():
-        h15 = read_csv(extra)[0]
-        base = sorted((r for r in rows if r["model"] == h15["model"] and r["size"] != "1600k"),
-                      key=lambda r: SIZES.index(r["size"]))
-        seq = base + [h15]
+        seq, seed_h = ladder(rows, extra, model)
+        dxs = [r["dx_um"] for r in seq]
         v = [r["velocity_m_s"] for r in seq]
-        orders = observed_orders([r["dx_um"] for r in seq], v)
-        change = (v[-1] - v[-2]) / v[-1]
-        vol = (h15["removed_volume_pct"] - base[-1]["removed_volume_pct"]) / h15[
-            "removed_volume_pct"]
-        out += [f"**{h15['model']} at one h/dx.** The 1.6M run again with h = 1.5 dx "
-                f"(`run/physics_study.py --tag h15`, same fitted depths): front velocity "
-                f"{h15['velocity_m_s']:.4f} m/s ({change:+.1%} from 672k), removed volume "
-                f"{h15['removed_volume_pct']:.2f}% ({vol:+.1%}); the orders of the front "
-                f"velocity over 27k-203k-672k and 203k-672k-1.6M at h = 1.5 dx: "
-                + ", ".join(fmt(o, ".2f") for o in orders) + " (a dash where the successive "
-                "differences change sign or shrink more slowly than any positive power of dx "
-                "allows). Between 1.6M at h = 1.25 dx and at h = 1.5 dx the velocity differs "
-                f"by {(v[-1] - [r for r in rows if r['model'] == h15['model'] and r['size'] == '1600k'][0]['velocity_m_s']) / v[-1]:+.1%}: "
-                "at this resolution the smoothing length, not the spacing, sets the "
-                "remaining difference.", ""]
+        vol = [r["removed_volume_pct"] for r in seq]
+        complete = len(seq) == 4 and None not in v
+        succ = observed_orders(dxs, v) if complete else []
+        ratio2 = (math.log((v[1] - v[0]) / (v[3] - v[1])) / math.log(2.0)
+                  if complete and (v[1] - v[0]) * (v[3] - v[1]) > 0 else None)
+        p, v_inf = power_fit(dxs, v) if complete else (None, None)
+        out += [f"### {model}", "",
+                "| particles | dx (um) | h/dx | front velocity (m/s) | change | order "
+                "(successive) | removed volume at 150 us (%) | change | mean depth (um) | "
+                "axis depth (um) | residual | loop (s) |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for k, r in enumerate(seq + ([seed_h] if seed_h else [])):
+            inside = k < len(seq)
+            dv = (v[k] - v[k - 1]) / v[k] if inside and k and v[k] and v[k - 1] else None
+            dvol = (vol[k] - vol[k - 1]) / vol[k] if inside and k and vol[k] else None
+            o = succ[k - 2] if inside and k >= 2 and len(succ) > k - 2 else None
+            out.append(f"| {r['particles']:,} | {r['dx_um']:.3g} | {r['h_over_dx']:g} | "
+                       f"{fmt(r['velocity_m_s'], '.4f')} | {fmt(dv, '+.1%')} | "
+                       f"{fmt(o, '.2f')} | {r['removed_volume_pct']:.2f} | "
+                       f"{fmt(dvol, '+.1%')} | {r['mean_depth_um']:.2f} | "
+                       f"{r['depth_um']:.2f} | {r['relative_residual']:.1e} | "
+                       f"{r['loop_s']:.1f} |")
+        out.append("")
+        if complete:
+            shrink = all(abs(v[k + 1] - v[k]) < abs(v[k] - v[k - 1]) for k in (1, 2))
+            out += [f"Front velocity: order {fmt(ratio2, '.2f')} (ratio 2), least-squares "
+                    f"order {p:.2f} with `v_inf` = {v_inf:.4f} m/s; successive differences "
+                    + ", ".join(f"{v[k + 1] - v[k]:+.4f}" for k in range(3))
+                    + f" m/s ({'shrinking' if shrink else 'not shrinking'}); 672k against "
+                    f"1.6M: {abs(v[3] - v[2]) / v[3]:.1%} in the front velocity, "
+                    f"{abs(vol[3] - vol[2]) / vol[3]:.1%} in the removed volume."
+                    + (f" At 1.6M, h = 1.25 dx against 1.5 dx: "
+                       f"{(seed_h['velocity_m_s'] - v[3]) / v[3]:+.1%} in the front velocity."
+                       if seed_h else ""), ""]
     seed = SEED[("27k", "wendland_quintic")]["FMFS"][0][2], SEED[("203k", "wendland_quintic")][
         "FMFS"][0][2]
     out += [f"The seed gives its depths against time (its figure 7) as a plot only; its "

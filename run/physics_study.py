@@ -3,8 +3,8 @@
     source run/env.sh
     mpirun -n 2 .venv/bin/python run/physics_study.py              # about 25 minutes
     mpirun -n 2 .venv/bin/python run/physics_study.py --sizes 27k,203k   # 1 minute
-    mpirun -n 2 .venv/bin/python run/physics_study.py --models vaporisation \
-        --sizes 1600k_h1.5 --tag h15 --window 2.851,11.404   # 1.6M at h = 1.5 dx, 8 min
+    mpirun -n 2 .venv/bin/python run/physics_study.py --sizes 1600k_h1.5 --tag h15 \
+        --window-from docs/results/physics_convergence.csv   # 1.6M at h = 1.5 dx, 30 min
 
 The seed's case (100 W, 150 us, r_b = 25 um on a 100 x 200 x 150 um sheet) at the seed's
 four resolutions (27k, 203k, 672k, 1.6M particles: dx = 5, 2.5, 1.67, 1.25 um; h = 1.5 dx,
@@ -58,8 +58,9 @@ def configuration(model, size):
     import psph
 
     dx, h, seed_scene = SIZES[size]
-    if model == "seed":
-        return psph.load(seed_scene, ['output.dir=""']).config
+    if model == "seed":  # the seed's scene of that size, or its 1.6M one at this h/dx
+        return psph.load(seed_scene or "laser_1600k",
+                         ['output.dir=""', f"numerics.h_over_dx={h}"]).config
     removal = "threshold" if model.startswith("threshold") else model
     return psph.load("drilling", ['output.dir=""', f"domain.dx={dx}", f"numerics.h_over_dx={h}",
                                   f"effects.removal.model={removal}"]).config
@@ -103,7 +104,14 @@ def main():
     parser.add_argument("--tag", default="", help="write physics_convergence_TAG.csv etc.")
     parser.add_argument("--window", default="", help="FROM,TO in um: the fitted depths "
                         "(default: 20%% to 80%% of the smallest final depth of the runs)")
+    parser.add_argument("--window-from", default="", help="a physics_convergence CSV: "
+                        "fit each model over that file's depths (for a row added later)")
     args = parser.parse_args()
+    windows = {}
+    if args.window_from:
+        import csv
+        windows = {r["model"]: (float(r["fit_from_um"]) * 1e-6, float(r["fit_to_um"]) * 1e-6)
+                   for r in csv.DictReader(open(args.window_from))}
     comm = world()
     rows, depth_rows = [], []
     for model in args.models.split(","):
@@ -125,6 +133,7 @@ def main():
         lo, hi = WINDOW[0] * final, WINDOW[1] * final
         if args.window:
             lo, hi = (float(x) * 1e-6 for x in args.window.split(","))
+        lo, hi = windows.get(model, (lo, hi))
         for size, cfg, s, t, d, axis in runs:
             velocity, points = front_velocity(t, d, lo, hi)
             rows.append({"model": model, "size": size, "dx_um": cfg.domain.dx * 1e6,

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from psph.config.pulse import GaussianPulse
+from psph.coupling import AVERAGE_GROWS
 from psph.kernels import KERNELS as _KERNELS
 from psph.parallel import world
 from psph.schemes import SCHEMES
@@ -140,9 +141,27 @@ def test_no_growing_mode_with_the_pair_coupling(scheme, h_over_dx, kernel, walls
 
 @pytest.mark.parametrize("scheme", ("RKPM", "CSPM", "ICSPM"))
 def test_the_pair_coupling_would_grow_the_corrected_schemes(scheme):
-    """Why ``coupling = "auto"`` keeps these schemes' rows: measured +3.2e-3 (RKPM) and
-    +5.6e-3 (CSPM, ICSPM) of the spectral radius with the pairs, none with the rows."""
+    """Why ``coupling = "auto"`` averages these schemes' conductances instead: measured
+    +3.2e-3 (RKPM) and +5.6e-3 (CSPM, ICSPM) of the spectral radius with the pairs, none
+    with the averaged conductances or each row its own weights."""
     args = (f"numerics.scheme={scheme}", "numerics.kernel=cubic_spline",
             "numerics.h_over_dx=1.5")
     assert rightmost(intact_sheet(*args, "numerics.coupling=pairs")) > 1e-3
-    assert rightmost(intact_sheet(*args)) <= ROUND_OFF
+    assert rightmost(intact_sheet(*args, "numerics.coupling=rows")) <= ROUND_OFF
+
+
+@pytest.mark.parametrize("walls", ("mirror", "one_sided"))
+@pytest.mark.parametrize("kernel", KERNELS)
+@pytest.mark.parametrize("h_over_dx", (1.0, 1.25, 1.5))
+@pytest.mark.parametrize("scheme", ("RKPM", "CSPM", "ICSPM"))
+def test_no_growing_mode_with_the_averaged_conductances(scheme, h_over_dx, kernel, walls):
+    volumes = "cell" if walls == "mirror" else "full"
+    a = intact_sheet(f"numerics.scheme={scheme}", f"numerics.kernel={kernel}",
+                     f"numerics.h_over_dx={h_over_dx}", f"numerics.walls={walls}",
+                     f"numerics.volumes={volumes}", "numerics.coupling=average")
+    if (scheme, kernel, h_over_dx, walls) in AVERAGE_GROWS:  # measured 2.7e-2
+        assert rightmost(a) > 1e-2
+        a = intact_sheet(f"numerics.scheme={scheme}", f"numerics.kernel={kernel}",
+                         f"numerics.h_over_dx={h_over_dx}", f"numerics.walls={walls}",
+                         f"numerics.volumes={volumes}")  # "auto": each row its own weights
+    assert rightmost(a) <= ROUND_OFF

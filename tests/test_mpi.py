@@ -95,6 +95,23 @@ def test_removal_models_with_the_beam_on_a_rank_cut_match_one_rank(comm, model):
     assert report["max_relative_temperature_difference"] <= 1e-12
 
 
+@pytest.mark.parametrize("scheme, axis", [("RKPM", 0), ("CSPM", 1)])
+def test_averaged_conductances_across_the_cut_match_one_rank(comm, scheme, axis):
+    """The pairs with a ghost take their mean conductance from the ghost's owner, also
+    as the hole opens rows on both sides of the cut."""
+    import psph
+    from psph.studies.compare import beam_on_cut, compare_with_one_rank
+
+    config = psph.load("laser_27k", [f"parallel.slab_axis={axis}", f"numerics.scheme={scheme}",
+                                     "time.end=60e-6"]).config
+    assert config.numerics.coupling == "auto"  # "average" for the corrected schemes
+    report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
+    assert report["removed"] > 100
+    assert report["same_gid"] and report["same_labels"] and report["same_removal_times"]
+    assert report["same_label_counts_every_step"]
+    assert report["max_relative_temperature_difference"] <= 1e-12
+
+
 def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):
     """The watchdog's flag travels in the step's one sum: every rank raises, none hangs,
     and every rank reports the same particle."""

@@ -155,16 +155,18 @@ def test_a_checkpoint_that_one_rank_cannot_read_stops_every_rank(tmp_path):
     assert err.count("psph: error: ") == 1 and "cannot be read on rank 1" in err
 
 
-def test_a_restart_of_the_drilling_physics_is_bitwise(tmp_path):
-    """In process: the pair coupling's re-coupled rows, the enthalpy and the vaporisation
-    model's passed-on excess come back from a checkpoint bit for bit."""
+@pytest.mark.parametrize("scheme", ["FMFS", "RKPM"])
+def test_a_restart_of_the_drilling_physics_is_bitwise(tmp_path, scheme):
+    """In process: the pair coupling's re-coupled rows (FMFS) or the averaged
+    conductances (RKPM), the enthalpy and the vaporisation model's passed-on excess come
+    back from a checkpoint bit for bit."""
     from psph import labels
     from psph.parallel import world
     from psph.studies.verification import config, simulation
 
     solo = world().split(world().rank)
     cfg = config("drilling", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=40e-6",
-                 "time.end=120e-6", "effects.laser.end=120e-6")
+                 "time.end=120e-6", "effects.laser.end=120e-6", f"numerics.scheme={scheme}")
     case, unbroken = simulation(cfg, solo)
     half = unbroken.steps // 2
     for _ in range(half):

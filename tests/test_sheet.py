@@ -84,11 +84,21 @@ def test_pair_coupling_conserves_energy_with_fmfs_surface_rows(scheme):
 
 
 @pytest.mark.parametrize("scheme", ["RKPM", "CSPM", "ICSPM"])
-def test_corrected_schemes_keep_their_rows_and_report_the_residual(scheme):
+def test_averaged_conductances_conserve_the_corrected_schemes_energy(scheme):
     s = run_case(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6",
                         f"numerics.scheme={scheme}"), SELF)["summary"]
-    assert s["coupling"] == "rows"  # "auto": their cross pairs would grow modes
-    # measured 5.3e-3 (CSPM, ICSPM) and 1.8e-2 (RKPM): reported, not round-off
+    assert s["coupling"] == "average"  # "auto": their cross pairs' PSE weights would grow
+    assert s["labels"]["removed"] > 250  # the hole is open: rows were rebuilt and averaged
+    # measured 8.6e-16 (CSPM, ICSPM) and 1.4e-15 (RKPM): round-off; each row its own
+    # weights ("rows") leaks 5.3e-3 and 1.8e-2 here
+    assert s["energy"]["relative_residual"] < 1e-14
+
+
+@pytest.mark.parametrize("scheme", ["RKPM", "CSPM"])
+def test_the_corrected_schemes_own_rows_leak_energy(scheme):
+    s = run_case(config("laser_27k", "time.end=30e-6", "effects.laser.end=30e-6",
+                        f"numerics.scheme={scheme}", "numerics.coupling=rows"), SELF)["summary"]
+    # measured 5.3e-3 (CSPM) and 1.8e-2 (RKPM): reported, not round-off
     assert 2e-3 < s["energy"]["relative_residual"] < 4e-2
 
 

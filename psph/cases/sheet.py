@@ -30,8 +30,8 @@ from psph import labels
 from psph.cases import sheet_report
 from psph.cases.base import Case, register
 from psph.config.sheet import Sheet
-from psph.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, flipped_columns, own_is_pair,
-                           row_sets)
+from psph.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
+                           own_is_pair, row_sets)
 from psph.diagnostics import EnergyLedger, TimeSeries
 from psph.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results
@@ -113,6 +113,13 @@ class SheetCase(Case):
         owned, ghosts = flipped_columns(op, sim.halo, sim.particles.n_owned)
         self._recouple(op.rows_listing(owned, ghosts), record=True)
 
+    def average_rows(self):
+        """After a step's rows were rebuilt: give the pairs that touch them the mean of
+        their rows' conductances (``numerics.coupling = "average"``; collective)."""
+        sim = self.sim
+        changed = average(sim.operator, sim.halo, sim.particles.volume)
+        self.reporter.rebuilt_rows_bound(sim.operator.stability_bound(changed))
+
     def _recouple(self, rows, record):
         """Re-couple ``rows`` after a particle they list changed set: the interior rows'
         cross entries, or whole surface rows where the surface scheme is not the pair
@@ -152,11 +159,11 @@ class SheetCase(Case):
         watchdog = Watchdog(cfg.watchdog, self.label)
         self.reporter = sheet_report.SheetReport(self, watchdog)
         effects = build_effects(cfg.effects.named(), self.context)
-        pairs = built.operator.coupling == "pairs"
+        hooks = {"pairs": [self.couple_rows], "average": [self.average_rows]}
         self.sim = Simulation(built, field, self.context, effects,
                               checks=[watchdog, self.reporter],
                               diagnostics=self.reporter.diagnostics,
-                              relabelled=[self.couple_rows] if pairs else [])
+                              relabelled=hooks.get(built.operator.coupling, []))
         comm.barrier()
         self.setup_times = {**built.timings, "setup": comm.max(time.perf_counter() - t_start)}
         return self.sim
@@ -266,6 +273,8 @@ class SheetCase(Case):
         op.flipped[:] = False
         listing[rows] = False
         self._recouple(np.flatnonzero(listing), record=False)
+        if op.own is not None:
+            average(op, sim.halo, sim.particles.volume)
         for source in sim.sources:
             source.refresh()
 

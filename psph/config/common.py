@@ -56,7 +56,8 @@ class Numerics:
     auto_chi: bool = False  # lower chi to the stability limit instead of refusing to run
     rkc_stages: int = 0  # integrator "rkc": stages a step; 0: the fewest stable ones
     coupling: str = "auto"  # "pairs": rows of two schemes share each pair's conductance
-    # (energy-exact), "rows": each row its own weights; "auto": pairs for BSH, PSE, FMFS
+    # (energy-exact), "average": every pair the mean of its rows' conductances, "rows":
+    # each row its own weights; "auto": pairs for BSH, PSE, FMFS, average for the others
 
     def __post_init__(self):
         s = "numerics"

@@ -72,6 +72,20 @@ class Halo:
         self.comm.exchange(buffers, {p: values[self.recv_slice[p]] for p in self.peers}, tag=13)
 
 
+    def swap(self, payloads: dict, tag=15) -> dict:
+        """Send each peer its array of ``payloads`` (any length, rows of one shape and
+        dtype on every rank) and return the array each peer sent (collective)."""
+        if not self.peers:
+            return {}
+        counts_out = {p: np.array([payloads[p].shape[0]], dtype=np.int64) for p in self.peers}
+        counts_in = {p: np.zeros(1, dtype=np.int64) for p in self.peers}
+        self.comm.exchange(counts_out, counts_in, tag=tag)
+        recvs = {p: np.empty((int(counts_in[p][0]),) + payloads[p].shape[1:], payloads[p].dtype)
+                 for p in self.peers}
+        self.comm.exchange({p: np.ascontiguousarray(payloads[p]) for p in self.peers}, recvs,
+                           tag=tag + 1)
+        return recvs
+
     def accumulate(self, values) -> None:
         """Add the ghost entries of ``values`` into their owners' entries on the ranks that
         own them, then zero the ghosts (the reverse of :meth:`update`; collective)."""
