@@ -127,9 +127,11 @@ def coupling_section():
                 "The seed's beam (`profile = \"normalised\"`, 40 W absorbed) on a 120 x 120 x "
                 "60 um block to 20 us, against the semi-infinite solid's centre temperature "
                 "`P / (pi^1.5 k a) arctan(2 sqrt(alpha t) / a)`, `a = r_b / sqrt(2)` "
-                "(`psph.studies.verification.gaussian_spot`). The old coupling creates "
-                "energy at the face (its residual) and its error stalls; the new one "
-                "converges at first order.", "",
+                "(`psph.studies.verification.gaussian_spot`). With each row its own weights "
+                "(`rows`, the seed's) energy is made or lost at the face (the residual: FMFS "
+                "next to PSE makes it, RKPM next to PSE loses it) and the error stalls or "
+                "grows; with the energy-exact couplings (`pairs`, `average`) it converges "
+                "(the order column).", "",
                 "| scheme | coupling | dx (um) | particles | rise (K) | exact (K) | error | "
                 "order | energy residual |", "|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
@@ -197,7 +199,9 @@ def convergence_section():
            "1.6M); **successive**, that of each three successive resolutions (unequal "
            "ratios; a dash where the differences change sign or shrink more slowly than any "
            "positive power of dx allows); **fit**, the least-squares `v = v_inf + C dx^p` "
-           "over the four. The change is relative to the finer run.", ""]
+           "over the four. The change is relative to the finer run. The loop column is "
+           "each run's own time on a shared machine (runs beside it slow it down); what "
+           "each model costs, side by side, is in the cost section.", ""]
     if not path.exists():
         return out
     rows = read_csv(path)
