@@ -41,7 +41,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (sets output.dir)")
     p.add_argument("--restart", metavar="DIR",
                    help="continue the run whose output directory is DIR from its last "
-                        "checkpoint (same number of ranks)")
+                        "checkpoint (on any number of ranks)")
     p.add_argument("--scheme", help="BSH, PSE, RKPM, CSPM, ICSPM or FMFS")
     p.add_argument("--kernel", help="cubic_spline or wendland_quintic")
     p.add_argument("--h-over-dx", dest="h_over_dx", help="smoothing length in units of dx")

@@ -61,7 +61,7 @@ def prepare(scene, comm=None, out: str | None = None):
 
 def resume(out_dir: str, comm=None, keep_fields: bool = False, progress=False) -> dict:
     """Continue the run whose output directory is ``out_dir`` from its last checkpoint,
-    on the same number of ranks, writing on into ``out_dir``."""
+    on any number of ranks, writing on into ``out_dir``."""
     from psph.cases import run as run_case
     from psph.parallel import world
 

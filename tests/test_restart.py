@@ -181,3 +181,73 @@ def test_a_restart_of_the_drilling_physics_is_bitwise(tmp_path, scheme):
     a, b = unbroken.operator, restored.operator
     assert abs(a.matrix() - b.matrix()).max() == 0.0
     assert unbroken.context.ledger.as_dict() == restored.context.ledger.as_dict()
+
+
+def mpirun(n, *args):
+    cmd = ["mpirun", "-n", str(n), sys.executable, "-m", "psph", *args]
+    job = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True, start_new_session=True)
+    JOBS.append(job)
+    out, err = job.communicate(timeout=600)
+    return job.returncode, out, err
+
+
+@pytest.mark.parametrize("ranks", [1, 3])
+def test_a_run_checkpointed_on_two_ranks_goes_on_on_another_count(tmp_path, ranks):
+    """A job requeued onto other nodes: the checkpoint of a 2-rank run, continued on 1 or
+    3 ranks, ends where the unbroken 2-rank run ends. The fields are bitwise identical
+    (every particle's update reads only its own row); the global sums of the series
+    (stored energy, removed volume) add over ranks in another order: 1e-12 there
+    (measured 3e-16 relative)."""
+    import shutil
+
+    ref = tmp_path / "ref"
+    code, _, err = mpirun(2, "laser_27k", "--out", str(ref), "--set", "time.end=100e-6",
+                          "--set", "output.checkpoint_every=50")
+    assert code == 0, err
+    assert (ref / "checkpoints" / "latest").read_text().strip() == "step_000050"
+    again = tmp_path / "again"
+    shutil.copytree(ref, again)
+    for name in ("summary.json", "fields.npz"):
+        (again / name).unlink()
+    code, _, err = mpirun(ranks, "--restart", str(again))
+    assert code == 0, err
+    a, b = np.load(ref / "fields.npz"), np.load(again / "fields.npz")
+    np.testing.assert_array_equal(a["gid"], b["gid"])
+    np.testing.assert_array_equal(a["label"], b["label"])
+    np.testing.assert_array_equal(a["removed_time"], b["removed_time"])
+    assert np.isfinite(a["removed_time"]).sum() > 100
+    np.testing.assert_array_equal(a["temperature"], b["temperature"])
+    ref_rows, new_rows = rows(ref / "diagnostics.csv"), rows(again / "diagnostics.csv")
+    assert len(ref_rows) == len(new_rows) > 80
+    assert sum(int(r["n_removed"]) for r in ref_rows[:50]) > 20  # removed before the checkpoint
+    for r, q in zip(ref_rows, new_rows):
+        for key in r:
+            if "residual" in key:  # round-off itself: 2e-15 against 2.2e-15
+                continue
+            assert float(q[key]) == pytest.approx(float(r[key]), rel=1e-12, abs=1e-300), key
+
+
+def test_a_checkpoint_of_another_scene_is_refused(tmp_path):
+    """The checkpoint's files hold other particles than its scene (a run's checkpoint
+    copied over another's): exit 2 and one line, on every rank count."""
+    import json
+    import shutil
+
+    small, big = tmp_path / "small", tmp_path / "big"
+    for out, lx in ((small, "60e-6"), (big, "100e-6")):
+        code, _, err = mpirun(2, "laser_27k", "--out", str(out), "--set", f"domain.lx={lx}",
+                              "--set", "time.end=10e-6", "--set", "output.checkpoint_every=4")
+        assert code == 0, err
+    name = (big / "checkpoints" / "latest").read_text().strip()
+    target = big / "checkpoints" / name
+    for f in target.glob("rank_*.npz"):  # the big scene's state.json, the small run's data
+        shutil.copy(small / "checkpoints" / (small / "checkpoints" / "latest").read_text().strip()
+                    / f.name, f)
+    state = json.loads((target / "state.json").read_text())
+    state["particles"] = None  # an old checkpoint without the count: the ids catch it
+    (target / "state.json").write_text(json.dumps(state))
+    for ranks in (1, 2):
+        code, _, err = mpirun(ranks, "--restart", str(big))
+        assert code == 2, err
+        assert err.count("psph: error: ") == 1 and "not this scene's checkpoint" in err

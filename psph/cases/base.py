@@ -101,7 +101,7 @@ def prepare(config, comm):
 def execute(case, sim, keep_fields=False, progress=None, restart=None, observers=()) -> dict:
     """Run a prepared case (:func:`prepare`) to its end; every rank returns its result.
 
-    ``restart``: a checkpoint directory to continue from (same number of ranks);
+    ``restart``: a checkpoint directory to continue from (any number of ranks);
     ``observers``: more observers of the loop, called before the case's own last one.
     """
     from psph.io import checkpoint

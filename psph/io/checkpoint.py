@@ -15,7 +15,15 @@ a complete checkpoint.
 
 The assembled operator is not stored: on restart it is assembled afresh and the case
 rebuilds the rows that lost a neighbour to removal, which gives the same weights bit
-for bit. A restart must use the same number of ranks.
+for bit.
+
+A restart may use another number of ranks (a job requeued onto other nodes): every
+per-particle array is keyed by the particles' global ids (``simulation.gid``, written
+by every rank), so each rank of the new run reads the files whose ids it owns and picks
+its particles' values out of them (:func:`_redistributed`). On the same ranks it reads
+its own file only, and the run goes on bit for bit; on another number the fields go on
+bit for bit too (a particle's update reads only its own row), and the global sums of
+the series (the ledger, the removed volume) add over ranks in another order (round-off).
 """
 
 from __future__ import annotations
@@ -68,9 +76,10 @@ def write_checkpoint(out_dir, comm, step: int, parts: dict, header: dict) -> Pat
                 plain[part][key] = value
     np.savez(tmp / f"rank_{comm.rank}.npz", **arrays)
     comm.barrier()
+    particles = comm.sum(int(arrays[GID].shape[0])) if GID in arrays else None
     if comm.is_root:
-        state = {"format": FORMAT, "ranks": comm.size, "step": step, **header,
-                 "components": plain}
+        state = {"format": FORMAT, "ranks": comm.size, "particles": particles, "step": step,
+                 **header, "components": plain}
         (tmp / "state.json").write_text(json.dumps(state, default=float))
         shutil.rmtree(final, ignore_errors=True)
         os.replace(tmp, final)
@@ -104,21 +113,35 @@ def read_state(path) -> dict:
     return state
 
 
+GID = "simulation.gid"
+"""The key of the owned particles' global ids in every rank's file."""
+
+
 def restore(path, comm, parts: dict, state: dict) -> None:
     """Put ``parts`` (freshly set up from the checkpoint's scene) into the checkpoint's
-    state, in their order (collective).
+    state, in their order (collective), on any number of ranks.
 
     Everything that can fail is checked first, on every rank, and the ranks agree on
     the outcome before any part is restored (restoring exchanges halos): a checkpoint
-    that one rank cannot read raises the same :class:`SetupError` on every rank."""
+    that one rank cannot read, or that does not hold this scene's particles, raises the
+    same :class:`SetupError` on every rank."""
     pieces, problem = {}, None
-    if state["ranks"] != comm.size:
-        problem = (f"checkpoint {str(path)!r} was written on {state['ranks']} ranks; restart "
-                   f"it on the same number (this run has {comm.size})")
+    sim = parts["simulation"]
+    gid = sim.particles.gid[: sim.particles.n_owned]
+    total = comm.sum(int(gid.shape[0]))
+    written = state.get("particles") or total  # (checkpoints before the count: the ids)
+    if written != total:
+        problem = (f"checkpoint {str(path)!r} holds {written} particles; this scene has "
+                   f"{total}: it is not this scene's checkpoint")
     else:
         try:
-            with np.load(Path(path) / f"rank_{comm.rank}.npz") as data:
-                arrays = {key: data[key] for key in data.files}
+            if state["ranks"] == comm.size:
+                with np.load(Path(path) / f"rank_{comm.rank}.npz") as data:
+                    arrays = {key: data[key] for key in data.files}
+                if not np.array_equal(arrays.get(GID), gid):  # another decomposition
+                    arrays = _redistributed(path, state["ranks"], gid)
+            else:
+                arrays = _redistributed(path, state["ranks"], gid)
             for part, component in parts.items():
                 mine = dict(state["components"].get(part, {}))
                 prefix = part + "."
@@ -134,6 +157,38 @@ def restore(path, comm, parts: dict, state: dict) -> None:
         raise SetupError(problems[0])
     for part, component in parts.items():
         component.restore(pieces[part])
+
+
+def _redistributed(path, ranks: int, gid) -> dict:
+    """This rank's arrays, for the owned particles ``gid``, out of the ``ranks`` files
+    of the checkpoint ``path`` (each file's arrays are over its ``simulation.gid``).
+    Raises ``ValueError`` if a particle is in no file or an array is not per particle."""
+    order = np.argsort(gid, kind="stable")
+    wanted = gid[order]
+    arrays, found = {}, np.zeros(gid.shape[0], dtype=np.bool_)
+    for r in range(ranks):
+        with np.load(Path(path) / f"rank_{r}.npz") as data:
+            theirs = data[GID]
+            at = np.searchsorted(wanted, theirs)
+            at[at == wanted.shape[0]] = 0
+            hit = wanted[at] == theirs  # their particles that this rank owns
+            if not hit.any():
+                continue
+            mine = order[at[hit]]  # where they go among the owned particles
+            found[mine] = True
+            for key in data.files:
+                values = data[key]
+                if values.shape[:1] != theirs.shape:
+                    raise ValueError(f"{key!r} in rank_{r}.npz is not an array over its "
+                                     f"particles, so it cannot go to another rank count")
+                if key not in arrays:
+                    arrays[key] = np.zeros((gid.shape[0],) + values.shape[1:], values.dtype)
+                arrays[key][mine] = values[hit]
+    if not found.all():
+        raise ValueError(f"{int(np.count_nonzero(~found))} of this rank's particles (global "
+                         f"id {int(gid[np.flatnonzero(~found)[0]])}, ...) are in none of the "
+                         f"checkpoint's {ranks} files: it is not this scene's checkpoint")
+    return arrays
 
 
 class Checkpoints:
