@@ -41,7 +41,6 @@ import numpy as np
 from numba import njit
 
 from psph.csr import gather_rows
-from psph.labels import neighbours_of
 from psph.schemes import CONSERVATIVE
 from psph.schemes.assemble import assemble_weights
 
@@ -186,27 +185,37 @@ def flipped_columns(op, halo, n_owned):
 
 # --- averaged conductances (coupling = "average") ---------------------------------------
 
-def average(op, halo, volume) -> np.ndarray:
+def average(op, halo, volume, gid) -> np.ndarray:
     """Give every pair that touches a row rebuilt since the last call (``op.touched``:
     all rows after the assembly) the mean of its two rows' own conductances, in
     ``op.val`` (from ``op.own``); the pairs with a ghost get the ghost's own conductance
     from its owner, one message each way with each peer. Collective. Returns the owned
-    rows whose weights changed (they leave the template)."""
+    rows whose weights may have changed (they leave the template).
+
+    Both rows of a pair compute ``G = (V_i w_ij + V_j w_ji) / 2`` from the same two
+    products (an addition commutes), so ``G`` is the same bits on both sides and on
+    any rank count; ``w_ij = G / V_i`` then gives back ``V_i w_ij = G`` exactly where
+    the volumes differ by powers of two (the lattice's cells), to an ulp otherwise.
+    The template (``operator.use_template``, after the set-up's average) snaps the bulk
+    rows to the centre row's weights: those pairs are symmetric to ~1e-14 relative.
+    ``gid`` (over the local particles) orders each row's columns (the neighbour
+    lists are sorted by it), for a binary search of the partner's slot."""
     n = op.n_rows
-    touched = np.zeros(volume.shape[0], dtype=np.bool_)
+    touched = np.zeros(volume.shape[0], dtype=np.bool_)  # owned: rebuilt; ghosts: by peers
     touched[:n] = op.touched
     if halo is not None:
         halo.update(touched)
-    rows = np.flatnonzero(op.touched)
-    candidates = neighbours_of(op.ptr, op.end, op.col, rows, n)
-    _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, candidates, touched, n)
-    hit = np.zeros(n, dtype=np.bool_)
-    hit[candidates] = True
+    hit = np.zeros(n, dtype=np.bool_)  # owned rows whose slots this call wrote
+    _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, np.flatnonzero(op.touched),
+                   n, gid, hit)
     if halo is not None and halo.peers:
         sends = {}
         for p in halo.peers:
             block = halo.recv_slice[p]
             send = halo.send_index[p]
+            if not (touched[send].any() or touched[block].any()):  # nothing changed there
+                sends[p] = np.empty((0, 3))
+                continue
             size = int(np.sum(op.end[send] - op.ptr[send]))
             out = np.empty((size, 3))
             used = _outgoing(op.ptr, op.end, op.col, op.own, volume, send, block.start,
@@ -214,7 +223,7 @@ def average(op, halo, volume) -> np.ndarray:
             sends[p] = out[:used]
         for p, got in halo.swap(sends).items():
             _incoming(op.ptr, op.end, op.col, op.own, volume, op.val, halo.send_index[p],
-                      halo.recv_slice[p].start, got, hit)
+                      halo.recv_slice[p].start, got, gid, hit)
     op.touched[:] = False
     changed = np.flatnonzero(hit)
     op.regular[changed] = False
@@ -222,33 +231,43 @@ def average(op, halo, volume) -> np.ndarray:
 
 
 @njit(cache=True)
-def _slot_of(ptr, end, col, i, j):
-    for k in range(ptr[i], end[i]):
-        if col[k] == j:
-            return k
+def _slot_of(ptr, end, col, i, j, gid):
+    """The slot of column ``j`` in row ``i`` (-1 if absent): a binary search by gid,
+    the columns' order."""
+    lo, hi = ptr[i], end[i]
+    key = gid[j]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if gid[col[mid]] < key:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo < end[i] and col[lo] == j:
+        return lo
     return -1
 
 
 @njit(cache=True)
-def _average_owned(ptr, end, col, own, volume, val, rows, touched, n_owned):
-    """The slots of ``rows`` that touch a touched row: a touched row's slots restart
-    from its own weights, and a pair of two owned rows takes their mean conductance
-    (a pair with a ghost is finished by :func:`_incoming`)."""
+def _average_owned(ptr, end, col, own, volume, val, rows, n_owned, gid, hit):
+    """The touched ``rows``: their slots restart from their own weights, and each pair
+    with an owned row takes the mean conductance, written into both rows (a pair with
+    a ghost is finished by :func:`_incoming`)."""
     for n in range(rows.shape[0]):
         i = rows[n]
+        hit[i] = True
         for k in range(ptr[i], end[i]):
             j = col[k]
-            if not (touched[i] or touched[j]):
-                continue
             if j >= n_owned:
-                if touched[i]:
-                    val[k] = own[k]
+                val[k] = own[k]
                 continue
-            m = _slot_of(ptr, end, col, j, i)
+            m = _slot_of(ptr, end, col, j, i, gid)
             if m < 0:  # row j does not list i (it is not updated): i keeps its own weight
                 val[k] = own[k]
-            else:
-                val[k] = 0.5 * (volume[i] * own[k] + volume[j] * own[m]) / volume[i]
+                continue
+            g = 0.5 * (volume[i] * own[k] + volume[j] * own[m])
+            val[k] = g / volume[i]
+            val[m] = g / volume[j]
+            hit[j] = True
 
 
 @njit(cache=True)
@@ -270,11 +289,14 @@ def _outgoing(ptr, end, col, own, volume, send, start, stop, touched, out):
 
 
 @njit(cache=True)
-def _incoming(ptr, end, col, own, volume, val, send, start, got, hit):
-    """A peer's own conductances into the mean conductance of the pairs they close."""
+def _incoming(ptr, end, col, own, volume, val, send, start, got, gid, hit):
+    """A peer's own conductances into the mean conductance of the pairs they close. The
+    peer wrote ``(a, c, V_j w_jc)`` with ``a`` its row's position in its send list to
+    us (so our ghost ``start + a``) and ``c`` its column's position in its block of our
+    particles (so our owned particle ``send[c]``, our send list to it)."""
     for n in range(got.shape[0]):
         i = send[int(got[n, 1])]
-        k = _slot_of(ptr, end, col, i, start + int(got[n, 0]))
+        k = _slot_of(ptr, end, col, i, start + int(got[n, 0]), gid)
         if k >= 0:
             val[k] = 0.5 * (volume[i] * own[k] + got[n, 2]) / volume[i]
             hit[i] = True

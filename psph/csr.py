@@ -155,3 +155,15 @@ def product(ptr, end, col, val, regular, t, x, out, scale):
                 s0 += val[k] * (x[col[k]] - xi)
                 k += one
         out[i] = scale * ((s0 + s1) + (s2 + s3))
+
+
+@njit(cache=True)
+def rows_with_marked_column(ptr, end, col, marked):
+    """Which rows list a column that ``marked`` (bool over the columns) flags."""
+    out = np.zeros(end.shape[0], dtype=np.bool_)
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            if marked[col[k]]:
+                out[i] = True
+                break
+    return out

@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from psph import checks, coupling
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
@@ -180,7 +181,8 @@ class LaplacianOperator:
         self.regular[rows] = False
         if self.column_set is not None:
             sets = np.where(alive[rows], coupling.row_sets(None, surface), coupling.NO_ROW)
-            self.flipped[rows[(sets != self.column_set[rows]) & alive[rows]]] = True
+            if self.coupling == "pairs":  # the rows that the sheet re-couples
+                self.flipped[rows[(sets != self.column_set[rows]) & alive[rows]]] = True
             self.column_set[rows] = sets
         live_rows = rows[alive[rows]]
         self.end[rows[~alive[rows]]] = self.ptr[rows[~alive[rows]]]
@@ -267,18 +269,47 @@ class LaplacianOperator:
 
 
 def _ghost_to_rows(op):
-    """For each ghost, the owned rows whose neighbour list contains it (CSR)."""
-    slots, owner = op.entries()
-    cols = op.col[slots].astype(np.int64)
+    """For each ghost, the owned rows whose neighbour list contains it (CSR). Two passes
+    over the rows, no per-slot temporaries (at 1.6M particles a per-slot int64 array is
+    0.5 GB a rank)."""
     n_owned = op.n_rows
-    is_ghost = cols >= n_owned
-    g, o = cols[is_ghost] - n_owned, owner[is_ghost]
-    n_ghost = int(g.max(initial=-1)) + 1 if op.column_set is None else (
-        op.column_set.shape[0] - n_owned)
-    order = np.argsort(g, kind="stable")
-    ptr = np.zeros(n_ghost + 1, dtype=np.int64)
-    np.cumsum(np.bincount(g, minlength=n_ghost), out=ptr[1:])
-    return ptr, o[order]
+    n_ghost = (op.column_set.shape[0] - n_owned if op.column_set is not None
+               else _max_column(op.ptr, op.end, op.col) + 1 - n_owned)
+    ptr = np.zeros(max(n_ghost, 0) + 1, dtype=np.int64)
+    owners = _ghost_rows(op.ptr, op.end, op.col, n_owned, ptr)
+    return ptr, owners
+
+
+@njit(cache=True)
+def _max_column(ptr, end, col):
+    top = -1
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            top = max(top, np.int64(col[k]))
+    return top
+
+
+@njit(cache=True)
+def _ghost_rows(ptr, end, col, n_owned, out_ptr):
+    """Fill ``out_ptr`` (n_ghost + 1) and return the rows listing each ghost, in row
+    order (the order of a stable sort by ghost)."""
+    n_ghost = out_ptr.shape[0] - 1
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            g = np.int64(col[k]) - n_owned
+            if 0 <= g < n_ghost:
+                out_ptr[g + 1] += 1
+    for g in range(n_ghost):
+        out_ptr[g + 1] += out_ptr[g]
+    fill = out_ptr[:-1].copy()
+    owners = np.empty(out_ptr[n_ghost], dtype=np.int64)
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            g = np.int64(col[k]) - n_owned
+            if 0 <= g < n_ghost:
+                owners[fill[g]] = i
+                fill[g] += 1
+    return owners
 
 
 def share_template(op, row, comm) -> int:

@@ -147,7 +147,7 @@ def discretise(plan: Plan, comm, check=True):
     )
     del neighbors
     if operator.own is not None:
-        average(operator, halo, particles.volume)
+        average(operator, halo, particles.volume, particles.gid)
     if rows.use_template:
         share_template(operator, rows.template, comm)
     t_weights = time.perf_counter()

@@ -109,7 +109,9 @@ def test_averaged_conductances_across_the_cut_match_one_rank(comm, scheme, axis)
     assert report["removed"] > 100
     assert report["same_gid"] and report["same_labels"] and report["same_removal_times"]
     assert report["same_label_counts_every_step"]
-    assert report["max_relative_temperature_difference"] <= 1e-12
+    # bitwise: the averaged operator is the same bits on any rank count, and each
+    # particle's update reads only its own row
+    assert report["max_relative_temperature_difference"] == 0.0
 
 
 def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):

@@ -32,6 +32,7 @@ from psph.cases.base import Case, register
 from psph.config.sheet import Sheet
 from psph.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
                            own_is_pair, row_sets)
+from psph.csr import rows_with_marked_column
 from psph.diagnostics import EnergyLedger, TimeSeries
 from psph.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results
@@ -100,7 +101,8 @@ class SheetCase(Case):
         op = self.sim.operator
         p = self.sim.particles
         op.rebuild_rows(rows, p.positions, p.volume, alive, self.surface_flags(rows))
-        self.reporter.rebuilt_rows_bound(op.stability_bound(rows))
+        if op.own is None:  # the averaged rows are recorded once averaged (average_rows)
+            self.reporter.rebuilt_rows_bound(op.stability_bound(rows))
 
     def couple_rows(self):
         """After a step's labels went through the halo: exchange the rows' sets and give
@@ -117,7 +119,7 @@ class SheetCase(Case):
         """After a step's rows were rebuilt: give the pairs that touch them the mean of
         their rows' conductances (``numerics.coupling = "average"``; collective)."""
         sim = self.sim
-        changed = average(sim.operator, sim.halo, sim.particles.volume)
+        changed = average(sim.operator, sim.halo, sim.particles.volume, sim.particles.gid)
         self.reporter.rebuilt_rows_bound(sim.operator.stability_bound(changed))
 
     def _recouple(self, rows, record):
@@ -261,12 +263,9 @@ class SheetCase(Case):
                                      NO_ROW)
         sim.halo.update(op.column_set)
         flipped = (before != op.column_set) & (op.column_set >= 0)
-        slots, owner = op.entries()
-        lost = np.zeros(op.n_rows, dtype=np.bool_)
-        lost[owner[~alive[op.col[slots]]]] = True
-        listing = np.zeros(op.n_rows, dtype=np.bool_)
-        if op.coupling == "pairs":
-            listing[owner[flipped[op.col[slots]]]] = True
+        lost = rows_with_marked_column(op.ptr, op.end, op.col, ~alive)
+        listing = (rows_with_marked_column(op.ptr, op.end, op.col, flipped)
+                   if op.coupling == "pairs" else np.zeros(op.n_rows, dtype=np.bool_))
         rows = np.flatnonzero(lost | ~alive[:n] | flipped[:n])
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
                         self.surface_flags(rows))
@@ -274,7 +273,7 @@ class SheetCase(Case):
         listing[rows] = False
         self._recouple(np.flatnonzero(listing), record=False)
         if op.own is not None:
-            average(op, sim.halo, sim.particles.volume)
+            average(op, sim.halo, sim.particles.volume, sim.particles.gid)
         for source in sim.sources:
             source.refresh()
 
