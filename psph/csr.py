@@ -24,9 +24,12 @@ def row_slots(ptr, rows):
     return concatenated_ranges(ptr[rows], ptr[rows + 1])[0]
 
 
-def compact(ptr, col, active_rows):
-    if active_rows.all():  # copies: rows shrink in place later, the caller's list must not
-        return ptr.copy(), col.copy()
+def compact(ptr, col, active_rows, copy=True):
+    """The rows of ``active_rows`` (the others emptied). With every row active, the
+    arrays themselves unless ``copy`` (rows shrink in place later: a caller that keeps
+    its list needs a copy; the set-up, which drops it, does not)."""
+    if active_rows.all():
+        return (ptr.copy(), col.copy()) if copy else (ptr, col)
     lengths = np.diff(ptr) * active_rows
     new_ptr = np.zeros_like(ptr)
     np.cumsum(lengths, out=new_ptr[1:])
@@ -167,3 +170,35 @@ def rows_with_marked_column(ptr, end, col, marked):
                 out[i] = True
                 break
     return out
+
+
+@njit(cache=True)
+def max_column(ptr, end, col):
+    top = -1
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            top = max(top, np.int64(col[k]))
+    return top
+
+
+@njit(cache=True)
+def ghost_rows(ptr, end, col, n_owned, out_ptr):
+    """Fill ``out_ptr`` (n_ghost + 1) and return the rows listing each ghost, in row
+    order (the order of a stable sort by ghost)."""
+    n_ghost = out_ptr.shape[0] - 1
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            g = np.int64(col[k]) - n_owned
+            if 0 <= g < n_ghost:
+                out_ptr[g + 1] += 1
+    for g in range(n_ghost):
+        out_ptr[g + 1] += out_ptr[g]
+    fill = out_ptr[:-1].copy()
+    owners = np.empty(out_ptr[n_ghost], dtype=np.int64)
+    for i in range(end.shape[0]):
+        for k in range(ptr[i], end[i]):
+            g = np.int64(col[k]) - n_owned
+            if 0 <= g < n_ghost:
+                owners[fill[g]] = i
+                fill[g] += 1
+    return owners

@@ -1,4 +1,6 @@
-"""Cell-linked neighbour search giving CSR neighbour lists.
+"""Neighbour search giving CSR neighbour lists: cell-linked for any cloud
+(:func:`build_neighbor_list`), and over the lattice's own neighbours for the nodes of a
+lattice (:func:`build_lattice_neighbor_list`, the same lists, faster).
 
 Rows are the first ``n_rows`` particles (a rank's owned particles); columns run over
 every local particle, owned and ghost. A pair ``(i, j)``, ``j != i``, is a neighbour
@@ -16,6 +18,7 @@ results, bitwise independent of the rank count.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +80,69 @@ def build_neighbor_list(positions, n_rows, radius, gid=None) -> NeighborList:
     col = np.empty(ptr[-1], dtype=np.int32)
     _scan(*args, col, gid, True)
     return NeighborList(ptr, col, float(radius))
+
+
+def build_lattice_neighbor_list(positions, n_rows, radius, gid, lattice) -> NeighborList:
+    """The lists of :func:`build_neighbor_list`, the same pairs in the same order, for
+    particles that are nodes of ``lattice`` (``gid`` its node numbers; positions moved
+    by at most its jitter): the candidates of a row are its lattice neighbours within
+    the radius (plus the jitter's reach), looked up in a grid of the local nodes, in gid
+    order, so no cells, no sort, and about a fifth of the distance tests."""
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    gid = np.ascontiguousarray(gid, dtype=np.int64)
+    if positions.shape[0] == 0:
+        return NeighborList(np.zeros(n_rows + 1, np.int64), np.zeros(0, np.int32), radius)
+    nx, ny, _ = lattice.counts
+    ijk = np.stack([gid % nx, (gid // nx) % ny, gid // (nx * ny)], axis=1)
+    first = ijk.min(axis=0)
+    shape = ijk.max(axis=0) - first + 1
+    grid = np.full(int(np.prod(shape)), -1, dtype=np.int64)
+    local = ijk - first
+    grid[local[:, 0] + shape[0] * (local[:, 1] + shape[1] * local[:, 2])] = np.arange(
+        positions.shape[0])
+    reach = radius / lattice.dx + 2.0 * math.sqrt(3.0) * lattice.jitter + 1e-6
+    span = int(math.ceil(reach))
+    d = np.arange(-span, span + 1)
+    offsets = np.stack(np.meshgrid(d, d, d, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = offsets[(offsets**2).sum(axis=1) < reach * reach]
+    offsets = offsets[np.argsort(offsets[:, 0] + nx * (offsets[:, 1] + ny * offsets[:, 2]))]
+    offsets = np.ascontiguousarray(offsets)
+    ptr = np.zeros(n_rows + 1, dtype=np.int64)
+    args = (positions, n_rows, radius, local, np.asarray(shape, np.int64), grid, offsets, ptr)
+    _scan_lattice(*args, np.empty(0, dtype=np.int32), False)
+    np.cumsum(ptr, out=ptr)
+    col = np.empty(ptr[-1], dtype=np.int32)
+    _scan_lattice(*args, col, True)
+    return NeighborList(ptr, col, float(radius))
+
+
+@njit(cache=True)
+def _scan_lattice(positions, n_rows, radius, local, shape, grid, offsets, ptr, col, fill):
+    """:func:`_scan`'s test on each row's lattice candidates (already in gid order)."""
+    r2max = (radius * (1.0 - PAIR_MARGIN)) ** 2
+    for i in range(n_rows):
+        px = positions[i, 0]
+        py = positions[i, 1]
+        pz = positions[i, 2]
+        k = ptr[i] if fill else 0
+        for o in range(offsets.shape[0]):
+            a = local[i, 0] + offsets[o, 0]
+            b = local[i, 1] + offsets[o, 1]
+            c = local[i, 2] + offsets[o, 2]
+            if a < 0 or b < 0 or c < 0 or a >= shape[0] or b >= shape[1] or c >= shape[2]:
+                continue
+            j = grid[a + shape[0] * (b + shape[1] * c)]
+            if j < 0 or j == i:
+                continue
+            dx = positions[j, 0] - px
+            dy = positions[j, 1] - py
+            dz = positions[j, 2] - pz
+            if dx * dx + dy * dy + dz * dz < r2max:
+                if fill:
+                    col[k] = j
+                k += 1
+        if not fill:
+            ptr[i + 1] = k
 
 
 @njit(cache=True, inline="always")

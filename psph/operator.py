@@ -27,12 +27,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from psph import checks, coupling
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
-                      product,
-                      match_template, row_slots, scatter_rows)
+                      ghost_rows, match_template, max_column, product, row_slots,
+                      scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.labels import neighbours_of
 from psph.schemes import CORRECTED, scheme_name
@@ -274,42 +273,10 @@ def _ghost_to_rows(op):
     0.5 GB a rank)."""
     n_owned = op.n_rows
     n_ghost = (op.column_set.shape[0] - n_owned if op.column_set is not None
-               else _max_column(op.ptr, op.end, op.col) + 1 - n_owned)
+               else max_column(op.ptr, op.end, op.col) + 1 - n_owned)
     ptr = np.zeros(max(n_ghost, 0) + 1, dtype=np.int64)
-    owners = _ghost_rows(op.ptr, op.end, op.col, n_owned, ptr)
+    owners = ghost_rows(op.ptr, op.end, op.col, n_owned, ptr)
     return ptr, owners
-
-
-@njit(cache=True)
-def _max_column(ptr, end, col):
-    top = -1
-    for i in range(end.shape[0]):
-        for k in range(ptr[i], end[i]):
-            top = max(top, np.int64(col[k]))
-    return top
-
-
-@njit(cache=True)
-def _ghost_rows(ptr, end, col, n_owned, out_ptr):
-    """Fill ``out_ptr`` (n_ghost + 1) and return the rows listing each ghost, in row
-    order (the order of a stable sort by ghost)."""
-    n_ghost = out_ptr.shape[0] - 1
-    for i in range(end.shape[0]):
-        for k in range(ptr[i], end[i]):
-            g = np.int64(col[k]) - n_owned
-            if 0 <= g < n_ghost:
-                out_ptr[g + 1] += 1
-    for g in range(n_ghost):
-        out_ptr[g + 1] += out_ptr[g]
-    fill = out_ptr[:-1].copy()
-    owners = np.empty(out_ptr[n_ghost], dtype=np.int64)
-    for i in range(end.shape[0]):
-        for k in range(ptr[i], end[i]):
-            g = np.int64(col[k]) - n_owned
-            if 0 <= g < n_ghost:
-                owners[fill[g]] = i
-                fill[g] += 1
-    return owners
 
 
 def share_template(op, row, comm) -> int:
@@ -354,6 +321,7 @@ def assemble_operator(
     blend=None,
     coupling_rule="rows",
     column_set=None,
+    consume=False,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -386,6 +354,9 @@ def assemble_operator(
         run (the set-up calls it); ``"rows"``: each row its own scheme's weights. ``column_set`` (int8 over the local particles: 0 interior,
         1 surface, -1 not updated) gives the ghosts' sets; None on one rank without
         ghosts derives it from ``active_rows`` and ``surface_rows``.
+    consume:
+        The operator may take over ``neighbors``' arrays (the caller drops the list; at
+        1.6M particles a copy is 0.26 GB a rank at the set-up's peak).
     """
     scheme = scheme_name(scheme)
     kernel_id(kernel)  # an unknown kernel name raises here, before anything is allocated
@@ -408,7 +379,7 @@ def assemble_operator(
         column_set = coupling.row_sets(active_rows, surface_rows)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
-    ptr, col = compact(neighbors.ptr, neighbors.col, active_rows)
+    ptr, col = compact(neighbors.ptr, neighbors.col, active_rows, copy=not consume)
     op = LaplacianOperator(
         ptr=ptr, end=ptr[1:].copy(), col=col, val=np.zeros(col.shape[0]), scheme=scheme,
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),

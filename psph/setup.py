@@ -33,7 +33,7 @@ from psph.errors import SetupError, UnstableStep
 from psph.integrate import diffusion_time_step, make_integrator, plan_steps
 from psph.kernels import SUPPORT_FACTOR
 from psph.log import logger
-from psph.neighbors import build_neighbor_list
+from psph.neighbors import build_lattice_neighbor_list
 from psph.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice
 from psph.schemes.stability import blend_for, untreated_modes
@@ -129,8 +129,8 @@ def discretise(plan: Plan, comm, check=True):
         raise SetupError(f"parallel.slab_axis = {plan.parallel.slab_axis}: {exc}") from None
     rows = plan.rows(particles)
     t_lattice = time.perf_counter()
-    neighbors = build_neighbor_list(particles.positions, particles.n_owned, radius,
-                                    particles.gid)
+    neighbors = build_lattice_neighbor_list(particles.positions, particles.n_owned, radius,
+                                            particles.gid, plan.lattice)
     neighbor_bytes = neighbors.ptr.nbytes + neighbors.col.nbytes
     t_neighbors = time.perf_counter()
     blend = (blend_for(num.scheme, num.kernel, num.h_over_dx, plan.cloud) if num.stabilise
@@ -143,7 +143,7 @@ def discretise(plan: Plan, comm, check=True):
         active_rows=rows.active, cond_limit=num.cond_limit, surface_rows=rows.surface,
         surface_scheme=plan.surface_scheme, mirror=plan.mirror, blend=blend,
         coupling_rule=resolve(num.coupling, num),
-        column_set=np.concatenate([owned_sets, halo.ghosts_of(owned_sets)]),
+        column_set=np.concatenate([owned_sets, halo.ghosts_of(owned_sets)]), consume=True,
     )
     del neighbors
     if operator.own is not None:

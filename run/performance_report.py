@@ -176,6 +176,39 @@ def memory_section():
     return out
 
 
+def memory_profile_section():
+    stages = latest("memory_profile.csv", "rank", "stage")
+    arrays = latest("memory_arrays.csv", "owner", "array")
+    out = ["## Where the memory goes (`run/memory_profile.py`)", ""]
+    if not stages:
+        return out + missing("mpirun -n 2 .venv/bin/python run/memory_profile.py")
+    scene, particles = stages[0]["scene"], stages[0]["particles"]
+    ranks = sorted({r["rank"] for r in stages})
+    peak = sum(max(r["peak_gb"] for r in stages if r["rank"] == k) for k in ranks)
+    out += [f"`{scene}`, {particles:,} particles on {len(ranks)} ranks ({when(stages)}): "
+            f"peak resident set {peak:.2f} GB over all ranks, {peak * 1e9 / particles:.0f} B "
+            "a particle, the Python processes included. Resident set of rank 0 at the end "
+            "of each stage, and the largest since the previous one:", "",
+            "| stage | time (s) | resident (GB) | peak in the stage (GB) |", "|---|---|---|---|"]
+    for r in (r for r in stages if r["rank"] == ranks[0]):
+        out.append(f"| {r['stage']} | {r['seconds']:.2f} | {r['rss_gb']:.3f} | "
+                   f"{r['peak_gb']:.3f} |")
+    out += ["", "The arrays the run keeps after its set-up (all ranks, per particle; those of "
+            "at least 0.5 B):", "", "| owner | array | B a particle | MB on rank 0 |",
+            "|---|---|---|---|"]
+    for r in arrays:
+        out.append(f"| {r['owner']} | `{r['array']}` | {r['bytes_per_particle']:.1f} | "
+                   f"{r['mb_rank0']:.1f} |")
+    per = {r["array"]: r["bytes_per_particle"] for r in arrays if r["owner"] == "operator"}
+    if "val" in per and "col" in per:
+        share = (per["val"] + per["col"]) * particles / (peak * 1e9)
+        out += ["", f"The operator's weights (`val`, 8 B a neighbour) and columns (`col`, 4 B) "
+                f"are {share:.0%} of the peak. The weights are stored also for the rows that "
+                "the product reads from the template (the bulk): storing them only for the "
+                "other rows is the next step to 1.2 kB a particle."]
+    return out + [""]
+
+
 def scaling_section():
     rows = sorted(latest("bench_scaling.csv", "scene", "ranks", "extra"),
                   key=lambda r: (r["scene"], r["extra"] or "", r["ranks"]))
@@ -309,6 +342,7 @@ def main():
              "one run. Run the commands after `source run/env.sh` (one Numba thread per rank, "
              "warm JIT cache).", ""]
     for section in (operator_section, pulse_section, laser_section, memory_section,
+                    memory_profile_section,
                     scaling_section, weak_section, schemes_section):
         lines += section()
     PAGE.write_text("\n".join(lines).rstrip() + "\n")

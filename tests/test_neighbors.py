@@ -1,6 +1,7 @@
 """Cell-linked neighbour lists against a k-d tree, including pairs exactly at the radius."""
 
 import numpy as np
+import pytest
 from pairs import reference_pairs
 
 from psph.lattice import Lattice
@@ -87,3 +88,21 @@ def test_every_bulk_row_of_a_lattice_has_the_same_neighbours():
     assert counts.min() == counts.max() == 92
     for i in bulk[:: len(bulk) // 50]:
         np.testing.assert_array_equal(gid[nl.row(i)] - gid[i], gid[nl.row(bulk[0])] - gid[bulk[0]])
+
+
+@pytest.mark.parametrize("jitter, h_over_dx", [(0.0, 1.0), (0.0, 1.25), (0.0, 1.5),
+                                               (0.25, 1.5), (0.1, 1.25)])
+def test_the_lattice_search_gives_the_cell_search_lists(jitter, h_over_dx):
+    """The same pairs in the same (gid) order, also at the support radius (h = dx: the
+    pairs at exactly 2 dx are left out by both) and with a jittered lattice."""
+    from psph.neighbors import build_lattice_neighbor_list
+
+    lat = Lattice((0.0, 0.0, 0.0), (1.0, 1.2, 0.8), 0.1, jitter=jitter, seed=5)
+    pos, gid, _ = lat.generate()
+    radius = 2.0 * h_over_dx * 0.1
+    n_rows = pos.shape[0] * 2 // 3  # rows: a part of the particles, as on a rank
+    a = build_neighbor_list(pos, n_rows, radius, gid)
+    b = build_lattice_neighbor_list(pos, n_rows, radius, gid, lat)
+    assert a.nnz > 10 * n_rows
+    np.testing.assert_array_equal(a.ptr, b.ptr)
+    np.testing.assert_array_equal(a.col, b.col)
