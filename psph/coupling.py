@@ -92,8 +92,8 @@ def growth_warning(coupling: str, num) -> str | None:
                 f"conductances) or a scheme of {', '.join(sorted(PAIR_SAFE))}")
     if coupling == "average" and _key(num) in AVERAGE_GROWS:
         return (f"numerics.coupling = 'average' with {num.scheme}, {num.kernel}, "
-                f"h_over_dx = {num.h_over_dx:g} and one-sided walls grows a mode (measured "
-                f"{AVERAGE_GROWS[_key(num)]:.1e} of the spectral radius); use coupling = "
+                f"h_over_dx = {num.h_over_dx:g} and walls = {num.walls!r} grows a mode "
+                f"(measured {AVERAGE_GROWS[_key(num)]:.1e} of the spectral radius); use coupling = "
                 f"'auto' (each row its own weights here)")
     return None
 

@@ -173,15 +173,6 @@ def rows_with_marked_column(ptr, end, col, marked):
 
 
 @njit(cache=True)
-def max_column(ptr, end, col):
-    top = -1
-    for i in range(end.shape[0]):
-        for k in range(ptr[i], end[i]):
-            top = max(top, np.int64(col[k]))
-    return top
-
-
-@njit(cache=True)
 def ghost_rows(ptr, end, col, n_owned, out_ptr):
     """Fill ``out_ptr`` (n_ghost + 1) and return the rows listing each ghost, in row
     order (the order of a stable sort by ghost)."""

@@ -30,8 +30,7 @@ import numpy as np
 
 from psph import checks, coupling
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
-                      ghost_rows, match_template, max_column, product, row_slots,
-                      scatter_rows)
+                      ghost_rows, match_template, product, row_slots, scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.labels import neighbours_of
 from psph.schemes import CORRECTED, scheme_name
@@ -272,8 +271,8 @@ def _ghost_to_rows(op):
     over the rows, no per-slot temporaries (at 1.6M particles a per-slot int64 array is
     0.5 GB a rank)."""
     n_owned = op.n_rows
-    n_ghost = (op.column_set.shape[0] - n_owned if op.column_set is not None
-               else max_column(op.ptr, op.end, op.col) + 1 - n_owned)
+    n_ghost = (op.column_set.shape[0] if op.column_set is not None
+               else int(op.col.max(initial=n_owned - 1)) + 1) - n_owned
     ptr = np.zeros(max(n_ghost, 0) + 1, dtype=np.int64)
     owners = ghost_rows(op.ptr, op.end, op.col, n_owned, ptr)
     return ptr, owners
@@ -351,9 +350,10 @@ def assemble_operator(
         ``"pairs"``: pairs of rows of different sets share one conductance, so energy is
         conserved whatever the schemes (:mod:`psph.coupling`); ``"average"``: every pair
         takes the mean of its rows' conductances once :func:`psph.coupling.average` has
-        run (the set-up calls it); ``"rows"``: each row its own scheme's weights. ``column_set`` (int8 over the local particles: 0 interior,
-        1 surface, -1 not updated) gives the ghosts' sets; None on one rank without
-        ghosts derives it from ``active_rows`` and ``surface_rows``.
+        run (the set-up calls it); ``"rows"``: each row its own scheme's weights.
+        ``column_set`` (int8 over the local particles: 0 interior, 1 surface, -1 not
+        updated) gives the ghosts' sets; None on one rank without ghosts derives it
+        from ``active_rows`` and ``surface_rows``.
     consume:
         The operator may take over ``neighbors``' arrays (the caller drops the list; at
         1.6M particles a copy is 0.26 GB a rank at the set-up's peak).

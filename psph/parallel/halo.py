@@ -71,7 +71,6 @@ class Halo:
                 np.take(values, self.send_index[p], axis=0, out=buffers[p])
         self.comm.exchange(buffers, {p: values[self.recv_slice[p]] for p in self.peers}, tag=13)
 
-
     def swap(self, payloads: dict, tag=15) -> dict:
         """Send each peer its array of ``payloads`` (any length, rows of one shape and
         dtype on every rank) and return the array each peer sent (collective)."""
