@@ -186,14 +186,15 @@ class LabelGrid:
 
 
 @njit(cache=True)
-def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, out):
+def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, exterior, out):
     """Outward unit normals of ``rows`` from the colour function of the void.
 
     The colour ``c`` is 1 in the void and 0 in the material, and
     ``grad c_i = sum_{j void} V grad_i W_ij`` over the lattice nodes ``j`` of the
     support of ``i`` that are void: removed particles, and every node above the top
     face (over the whole plane ``z > lz``, where the beam comes from). Nodes outside
-    the other faces do not count: no beam reaches them. ``grad c`` points from the material into the void, so
+    the other faces do not count: no beam reaches them. On a part (``exterior``) every
+    node outside it is void. ``grad c`` points from the material into the void, so
     ``n = grad c / |grad c|``. Only positions and labels are read, never a removed
     particle's temperature. Writes ``(n_x, n_y, n_z, |grad c|)`` into ``out``.
     """
@@ -207,7 +208,16 @@ def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, out):
             a = ijk[i, 0] + offsets[q, 0]
             b = ijk[i, 1] + offsets[q, 1]
             c = ijk[i, 2] + offsets[q, 2]
-            if c < counts[2]:
+            if exterior:  # a part: every node outside it is void, and removed ones
+                ga = a - origin[0]
+                gb = b - origin[1]
+                gc = c - origin[2]
+                if (0 <= ga < grid.shape[0] and 0 <= gb < grid.shape[1]
+                        and 0 <= gc < grid.shape[2]):
+                    g = grid[ga, gb, gc]
+                    if g != REMOVED and g >= 0:
+                        continue
+            elif c < counts[2]:
                 if a < 0 or a >= counts[0] or b < 0 or b >= counts[1] or c < 0:
                     continue
                 if grid[a - origin[0], b - origin[1], c - origin[2]] != REMOVED:
@@ -241,7 +251,7 @@ class VoidNormals:
     give the labels of those particles and the rows (indices into ``ijk``) to evaluate.
     """
 
-    def __init__(self, lattice, ijk, h, kernel_name):
+    def __init__(self, lattice, ijk, h, kernel_name, exterior=False):
         self.ijk = np.ascontiguousarray(np.asarray(ijk).astype(np.int32))
         self.grid = LabelGrid(self.ijk)
         self.offsets = lattice_offsets(kernels.SUPPORT_FACTOR * h / lattice.dx)
@@ -249,13 +259,14 @@ class VoidNormals:
         self.dx = lattice.dx
         self.h = h
         self.kernel = kernels.kernel_id(kernel_name)
+        self.exterior = bool(exterior)
 
     def __call__(self, label, rows) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
         out = np.zeros((len(rows), 4))
         void_normals(self.ijk, np.asarray(rows, dtype=np.int64), self.grid.update(label),
                      self.grid.origin, self.counts, self.offsets, self.dx, self.h,
-                     self.kernel, out)
+                     self.kernel, self.exterior, out)
         return out
 
 

@@ -36,19 +36,20 @@ def neighbours(h_over_dx: float) -> float:
     return 4.0 / 3.0 * math.pi * (SUPPORT_FACTOR * h_over_dx) ** 3
 
 
-def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float) -> int:
-    """The most particles (owned and ghost) one of ``ranks`` slabs along ``axis`` holds."""
+def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float, fill=1.0) -> int:
+    """The most particles (owned and ghost) one of ``ranks`` slabs along ``axis`` holds;
+    ``fill``: the share of the lattice's nodes that are particles (a part)."""
     counts = lattice.counts
     planes = counts[axis]
-    per_plane = lattice.size // planes
+    per_plane = lattice.size // planes if fill == 1.0 else math.ceil(fill * lattice.size / planes)
     ghost_planes = 2 * math.ceil(SUPPORT_FACTOR * h_over_dx) if ranks > 1 else 0
     own = -(-planes // ranks)
     return per_plane * min(planes, own + ghost_planes)
 
 
-def estimate(lattice, numerics, ranks: int, axis: int) -> float:
+def estimate(lattice, numerics, ranks: int, axis: int, fill=1.0) -> float:
     """Predicted peak resident memory of the busiest rank, in bytes."""
-    n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx)
+    n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx, fill)
     return PROCESS_BASE + n_local * (PER_PARTICLE + PER_NEIGHBOUR * neighbours(numerics.h_over_dx))
 
 
@@ -66,16 +67,17 @@ def machine_memory() -> float:
     return float(total)
 
 
-def refuse_if_too_large(lattice, numerics, comm, axis: int = 0, dx_key="domain.dx") -> None:
+def refuse_if_too_large(lattice, numerics, comm, axis: int = 0, dx_key="domain.dx",
+                        fill=1.0) -> None:
     """Raise :class:`SetupError` on every rank if the ranks of one node would need more
     memory than the node has (collective)."""
-    per_rank = estimate(lattice, numerics, comm.size, axis)
+    per_rank = estimate(lattice, numerics, comm.size, axis, fill)
     per_node = per_rank * comm.ranks_per_node()
     limit = comm.min(machine_memory())
     if per_node > limit:
         raise SetupError(
             f"this scene needs about {per_node / 1e9:.1f} GB on one node "
-            f"({lattice.size:,} particles, about {neighbours(numerics.h_over_dx):.0f} "
+            f"({round(fill * lattice.size):,} particles, about {neighbours(numerics.h_over_dx):.0f} "
             f"neighbours each, {comm.size} rank(s); {per_rank / 1e9:.2f} GB on the busiest "
             f"rank), more than the node's {limit / 1e9:.1f} GB; use a coarser {dx_key}, a "
             f"smaller numerics.h_over_dx or more nodes, or set parallel.check_memory = "

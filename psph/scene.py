@@ -97,7 +97,23 @@ def load(name_or_path: str, overrides=()) -> Scene:
     data = read(path)
     for item in overrides:
         apply_override(data, item)
+    _resolve_paths(data, path.parent)
     return parse(data, source=str(path))
+
+
+def _resolve_paths(data: dict, folder) -> None:
+    """Make the file keys a section names in its ``paths`` (a part's mesh file) absolute,
+    against the scene file's folder."""
+    cls = _config.cases().get(data.get("case")) if isinstance(data.get("case"), str) else None
+    if cls is None:
+        return
+    hints = typing.get_type_hints(cls)
+    for f in fields(cls):
+        table = data.get(f.name)
+        for key in getattr(hints.get(f.name), "paths", ()):
+            value = table.get(key) if isinstance(table, dict) else None
+            if isinstance(value, str) and value and not Path(value).is_absolute():
+                table[key] = str((Path(folder) / value).resolve())
 
 
 def parse(data: dict, source: str = "<scene>") -> Scene:

@@ -73,6 +73,7 @@ class Plan:
     end_key: str = "time.end"  # the key of t_end, for messages
     dx_key: str = "domain.dx"  # the key of the lattice spacing, for messages
     diffusivity_ratio: float = 1.0  # the largest effective diffusivity over alpha (k(T), c(T))
+    keep: object = None  # bool per lattice node (gid order): the nodes inside a part (None: all)
 
 
 @dataclass
@@ -118,13 +119,14 @@ def discretise(plan: Plan, comm, check=True):
         check_step_count(plan, num.chi)  # auto_chi only lowers chi: refuse early if hopeless
         if plan.parallel.check_memory:
             memory.refuse_if_too_large(plan.lattice, num, comm, plan.parallel.slab_axis,
-                                       plan.dx_key)
+                                       plan.dx_key, fill=1.0 if plan.keep is None
+                                       else float(np.mean(plan.keep)))
     dx = plan.lattice.dx
     h = num.h_over_dx * dx
     radius = SUPPORT_FACTOR * h
     try:
         particles, halo, _ = distribute_lattice(plan.lattice, comm, plan.parallel.slab_axis,
-                                                radius, plan.volumes)
+                                                radius, plan.volumes, plan.keep)
     except ValueError as exc:  # too many ranks for the planes: the same on every rank
         raise SetupError(f"parallel.slab_axis = {plan.parallel.slab_axis}: {exc}") from None
     rows = plan.rows(particles)

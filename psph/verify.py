@@ -27,6 +27,7 @@ from psph.errors import SceneError
 def _cases():
     """``(case, quantity, [(dx, tolerance)], least order or None, run(comm, dx) -> error)``."""
     from psph.studies import closed_forms as cf
+    from psph.studies import curved
     from psph.studies import verification as v
 
     return [
@@ -44,6 +45,9 @@ def _cases():
          lambda c, dx: cf.stefan(c, dx)["error"]),
         ("steady_ablation", "front velocity", [(2.5e-6, 5e-3), (1.25e-6, 2e-3)], None,
          lambda c, dx: cf.ablation(c, dx)["error"]),
+        ("sphere_cooling", "centre excess at Fo = 0.1, surface held",
+         [(5e-6, 4e-2), (2.5e-6, 1.2e-2), (1.25e-6, 5e-3)], 0.8,
+         lambda c, dx: curved.sphere(c, dx)["error"]),
         ("conductivity_slab_kT", "steady T(z), max over T_1 - T_0",
          [(2e-6, 2e-3), (1e-6, 5e-4)], None,
          lambda c, dx: cf.conductivity_slab(c, dx)["error"]),

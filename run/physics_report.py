@@ -1,7 +1,7 @@
 """Write ``docs/physics-models.md`` (and its figure) from the CSVs and JSON of the runs.
 
     source run/env.sh
-    mpirun -n 2 .venv/bin/python -m psph verify --json docs/results/verify.json   # 30 s
+    mpirun -n 2 .venv/bin/python -m psph verify --json docs/results/verify.json   # 2 min
     mpirun -n 2 .venv/bin/python run/coupling_study.py                          # 25 min
     mpirun -n 2 .venv/bin/python run/physics_study.py                           # 25 min
     (cd run && ../.venv/bin/python bench_physics.py --large)                    # 10 min
@@ -158,7 +158,14 @@ def verify_section():
                        f"{r['error']:.3g} | {r['tolerance']:.3g} | {fmt(r['order'], '.2f')} "
                        f"| {'yes' if r['ok'] else 'no'} |")
         out += ["", "`mpirun -n 2 .venv/bin/python -m psph verify --json "
-                "docs/results/verify.json`.", ""]
+                "docs/results/verify.json`.", "",
+                "`sphere_cooling` is the curved part (`psph/studies/curved.py`): a sphere of "
+                "50 um radius at 1300 K, a primitive part on its bounding lattice, its "
+                "boundary particles held at 300 K, against the series "
+                "`theta(0) = 2 sum (-1)^(n+1) exp(-n^2 pi^2 Fo)` at its centre (a node). "
+                "It has no mirror planes: its walls are one-sided, and its rows cut by the "
+                "surface use the surface scheme. The held layer lies about dx/2 inside R, "
+                "so first order is expected; it converges faster (1.72, then 1.43).", ""]
     return out
 
 

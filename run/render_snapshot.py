@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from psph import labels as lab
+from psph.geometry import workpiece
 from psph.io.hdf5 import read_snapshot
 from psph.scene import from_data
 
@@ -41,7 +42,8 @@ def beam_plane(config, snap):
     """Live particles in the lattice plane y = beam axis (nearest plane)."""
     lattice = config.domain.lattice()
     laser = config.effects.laser
-    y_axis = 0.5 * (lattice.lo[1] + lattice.hi[1]) + (laser.offset_y if laser else 0.0)
+    y_axis = workpiece.of(config.domain, lattice).centre_xy()[1] + (laser.offset_y if laser
+                                                                    else 0.0)
     k = int(round((y_axis - lattice.lo[1]) / lattice.dx))
     ijk = lattice.indices(snap["gid"])
     return ijk[:, 1] == k, lattice, ijk
@@ -54,7 +56,8 @@ def normal_z(config, snap, lattice, rows):
     all_label = np.concatenate([snap["label"], np.full(removed.size, lab.REMOVED,
                                                        dtype=np.int8)])
     normals = lab.VoidNormals(lattice, lattice.indices(all_gid),
-                              config.numerics.h_over_dx * lattice.dx, config.numerics.kernel)
+                              config.numerics.h_over_dx * lattice.dx, config.numerics.kernel,
+                              config.domain.is_solid)
     return normals(all_label, rows)[:, 2]  # the live particles come first
 
 
@@ -80,7 +83,8 @@ def draw(ax, config, snap, colour, vmax=None):
     ax.set_aspect("equal")
     ax.set_xlim(lattice.lo[0] * 1e6 - 2, lattice.hi[0] * 1e6 + 2)
     ax.set_ylim(lattice.lo[2] * 1e6 - 2, lattice.hi[2] * 1e6 + 2)
-    ax.set_title(f"t = {snap['time'] * 1e6:.1f} us, {lattice.size:,} particles", fontsize=8)
+    particles = snap["gid"].size + snap["removed_particles"]["gid"].size
+    ax.set_title(f"t = {snap['time'] * 1e6:.1f} us, {particles:,} particles", fontsize=8)
     ax.set_xlabel("x (um)")
     return im
 

@@ -31,8 +31,46 @@ for _v in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMI_RANK", "PMIX_RANK", "SLURM_P
 LIMIT_S = 30.0
 SHEET = 'schema_version = 1\ncase = "sheet"\n[domain]\ndx = 5e-6\nlx = 20e-6\nly = 20e-6\nlz = 20e-6\n'
 
+
+
+def _stl(triangles) -> str:
+    """An ASCII STL of ``triangles`` (corner coordinates, mm)."""
+    facets = "".join("facet normal 0 0 0\nouter loop\n" + "".join(
+        f"vertex {x} {y} {z}\n" for x, y, z in t) + "endloop\nendfacet\n" for t in triangles)
+    return f"solid part\n{facets}endsolid part\n"
+
+
+def _cube(lo=(0.0, 0.0, 0.0), side=0.1):
+    """The 12 outward triangles of a cube (mm)."""
+    v = [(lo[0] + side * x, lo[1] + side * y, lo[2] + side * z)
+         for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    return [[v[i] for i in t] for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+
+
+CUBE = _cube()
+MESH = ('schema_version = 1\ncase = "sheet"\n[numerics]\nwalls = "one_sided"\n'
+        'volumes = "full"\n[domain]\ndx = 10e-6\nunits = "mm"\n')
+
 # files written into the test's directory, by name
 FILES = {
+    "cube.stl": _stl(CUBE),
+    "open.stl": _stl(CUBE[:-1]),
+    "mixed.stl": _stl(CUBE[:-1] + [CUBE[-1][::-1]]),
+    "fins.stl": _stl(CUBE + _cube((0.1, 0.1, 0.0))),  # two cubes sharing one edge
+    "garbage.stl": "this is not a mesh\n",
+    "part.xyz": "0 0 0\n",
+    "mesh.toml": MESH + 'mesh = "cube.stl"\n',
+    "meshnounits.toml": MESH.replace('units = "mm"\n', "") + 'mesh = "cube.stl"\n',
+    "meshboxsize.toml": MESH + 'mesh = "cube.stl"\nlx = 50e-6\n',
+    "meshmirror.toml": MESH.replace('walls = "one_sided"\nvolumes = "full"\n', "")
+    + 'mesh = "cube.stl"\n',
+    "meshbeam.toml": MESH + 'mesh = "cube.stl"\n[effects.laser]\noffset_x = 80e-6\n',
+    "partsdifference.toml": MESH.replace('units = "mm"\n', "")
+    + '[[domain.parts]]\nshape = "box"\noperation = "difference"\nlo = [0, 0, 0]\n'
+      'hi = [1e-4, 1e-4, 1e-4]\n',
+    "thinplate.toml": MESH.replace('units = "mm"\n', "")
+    + '[[domain.parts]]\nshape = "box"\nlo = [0, 0, 0]\nhi = [2e-4, 2e-4, 4e-5]\n',
     "empty.toml": "",
     "nocase.toml": "schema_version = 1\n[domain]\ndx = 5e-6\n",
     "badcase.toml": 'schema_version = 1\ncase = "shet"\n',
@@ -121,6 +159,22 @@ CASES = [
     ("unknown removal model", ["laser_27k", "--set", "effects.removal.model='ablate'"], "effects.removal.model = 'ablate' is not known"),
     ("enthalpy without latent heat or tables", ["laser_27k", "--set", "effects.enthalpy.latent_heat=true"], "[effects.enthalpy] needs a material with a latent heat"),
     ("unknown coupling", ["laser_27k", "--set", "numerics.coupling='pair'"], "numerics.coupling = 'pair' is not known (did you mean 'pairs'?)"),
+    # workpieces from mesh files and primitives
+    ("mesh not closed", ["{tmp}/mesh.toml", "--set", "domain.mesh='open.stl'"], "is not closed: 3 edges belong to one triangle only"),
+    ("mesh not a manifold", ["{tmp}/mesh.toml", "--set", "domain.mesh='fins.stl'"], "is not a manifold: 1 edges are shared by more than two triangles"),
+    ("mesh with mixed orientations", ["{tmp}/mesh.toml", "--set", "domain.mesh='mixed.stl'"], "its triangles are not consistently oriented"),
+    ("mesh smaller than a few dx", ["{tmp}/mesh.toml", "--set", "domain.dx=30e-6"], "less than 4 lattice steps; use dx <= 2.5e-05"),
+    ("mesh without units", ["{tmp}/meshnounits.toml"], "needs domain.units: 'm', 'mm' or 'um'"),
+    ("mesh with unknown units", ["{tmp}/mesh.toml", "--set", "domain.units='inch'"], "domain.units = 'inch' is not known"),
+    ("mesh file missing", ["{tmp}/mesh.toml", "--set", "domain.mesh='nosuch.stl'"], "nosuch.stl': no such file"),
+    ("mesh file unreadable", ["{tmp}/mesh.toml", "--set", "domain.mesh='garbage.stl'"], "cannot be read as a mesh"),
+    ("mesh of unknown format", ["{tmp}/mesh.toml", "--set", "domain.mesh='part.xyz'"], "unknown mesh format '.xyz'"),
+    ("mesh with a box size", ["{tmp}/meshboxsize.toml"], "domain.lx sizes the box"),
+    ("mesh with mirror walls", ["{tmp}/meshmirror.toml"], "has no mirror planes: set numerics.walls = 'one_sided'"),
+    ("beam misses the part", ["{tmp}/meshbeam.toml"], "where it misses the part"),
+    ("parts that start with a difference", ["{tmp}/partsdifference.toml"], "domain.parts[0].operation must be 'union'"),
+    ("part thinner than a support", ["{tmp}/thinplate.toml", "--set", "numerics.h_over_dx=2.0"], "has no particle whose whole kernel support"),
+    ("held top face on a part", ["{tmp}/mesh.toml", "--set", "effects.fixed_temperature.top=400"], "a part (domain.mesh or domain.parts) has none: use surface"),
     # bad --set syntax
     ("override without =", ["laser_27k", "--set", "numerics"], "override 'numerics' must look like section.key=value"),
     ("override without a section", ["laser_27k", "--set", "foo=1"], "override 'foo=1' must look like section.key=value"),

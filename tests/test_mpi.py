@@ -118,6 +118,24 @@ def test_averaged_conductances_across_the_cut_match_one_rank(comm, scheme, axis)
     assert report["max_relative_temperature_difference"] == 0.0
 
 
+def test_a_mesh_part_drilled_on_the_cut_matches_one_rank(comm):
+    """The tilted blade from its STL file, the beam on the cut: the part's mask, labels,
+    sampled areas and normals, template and one-sided rows are the same on any rank
+    count, so the run is bitwise."""
+    from pathlib import Path
+
+    import psph
+    from psph.studies.compare import beam_on_cut, compare_with_one_rank
+
+    scene = Path(__file__).resolve().parent.parent / "run" / "parts" / "drill_blade.toml"
+    config = psph.load(str(scene), ["time.end=40e-6", "effects.laser.end=40e-6"]).config
+    report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
+    assert report["removed"] > 500
+    assert report["same_gid"] and report["same_labels"] and report["same_removal_times"]
+    assert report["same_label_counts_every_step"]
+    assert report["max_relative_temperature_difference"] == 0.0
+
+
 def test_a_blow_up_on_one_rank_stops_every_rank_with_the_same_message(comm):
     """The watchdog's flag travels in the step's one sum: every rank raises, none hangs,
     and every rank reports the same particle."""

@@ -192,20 +192,28 @@ def mpirun(n, *args):
     return job.returncode, out, err
 
 
-@pytest.mark.parametrize("ranks", [1, 3])
-def test_a_run_checkpointed_on_two_ranks_goes_on_on_another_count(tmp_path, ranks):
+BLADE = str(ROOT / "run" / "parts" / "drill_blade.toml")
+
+
+@pytest.mark.parametrize("scene, end, every, ranks", [
+    ("laser_27k", "100e-6", 50, 1), ("laser_27k", "100e-6", 50, 3), (BLADE, "36e-6", 30, 3)],
+    ids=["box-1", "box-3", "mesh_part-3"])
+def test_a_run_checkpointed_on_two_ranks_goes_on_on_another_count(tmp_path, scene, end, every,
+                                                                 ranks):
     """A job requeued onto other nodes: the checkpoint of a 2-rank run, continued on 1 or
-    3 ranks, ends where the unbroken 2-rank run ends. The fields are bitwise identical
-    (every particle's update reads only its own row); the global sums of the series
-    (stored energy, removed volume) add over ranks in another order: 1e-12 there
-    (measured 3e-16 relative)."""
+    3 ranks, ends where the unbroken 2-rank run ends, for the box and for a part read
+    from a mesh (whose particles that removal reached keep the void's normals). The
+    fields are bitwise identical (every particle's update reads only its own row); the
+    global sums of the series (stored energy, removed volume) add over ranks in another
+    order: 1e-12 there (measured 3e-16 relative)."""
     import shutil
 
     ref = tmp_path / "ref"
-    code, _, err = mpirun(2, "laser_27k", "--out", str(ref), "--set", "time.end=100e-6",
-                          "--set", "output.checkpoint_every=50")
+    code, _, err = mpirun(2, scene, "--out", str(ref), "--set", f"time.end={end}",
+                          "--set", f"output.checkpoint_every={every}", "--set",
+                          "output.interval=0.0")
     assert code == 0, err
-    assert (ref / "checkpoints" / "latest").read_text().strip() == "step_000050"
+    assert (ref / "checkpoints" / "latest").read_text().strip() == f"step_{every:06d}"
     again = tmp_path / "again"
     shutil.copytree(ref, again)
     for name in ("summary.json", "fields.npz"):
@@ -219,8 +227,8 @@ def test_a_run_checkpointed_on_two_ranks_goes_on_on_another_count(tmp_path, rank
     assert np.isfinite(a["removed_time"]).sum() > 100
     np.testing.assert_array_equal(a["temperature"], b["temperature"])
     ref_rows, new_rows = rows(ref / "diagnostics.csv"), rows(again / "diagnostics.csv")
-    assert len(ref_rows) == len(new_rows) > 80
-    assert sum(int(r["n_removed"]) for r in ref_rows[:50]) > 20  # removed before the checkpoint
+    assert len(ref_rows) == len(new_rows) > every + 10
+    assert int(ref_rows[every - 1]["n_removed"]) > 20  # removed before the checkpoint
     for r, q in zip(ref_rows, new_rows):
         for key in r:
             if "residual" in key:  # round-off itself: 2e-15 against 2.2e-15

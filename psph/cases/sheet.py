@@ -36,9 +36,10 @@ from psph.csr import rows_with_marked_column
 from psph.diagnostics import EnergyLedger, TimeSeries
 from psph.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results
+from psph.log import logger
 from psph.kernels import SUPPORT_FACTOR
-from psph.lattice import centre_row
-from psph.schemes.stability import ONE_SIDED_SCHEMES, near_faces
+from psph.geometry import workpiece
+from psph.schemes.stability import ONE_SIDED_SCHEMES
 from psph.setup import Plan, Rows, build
 from psph.simulation import Simulation
 from psph.watchdog import Watchdog
@@ -53,6 +54,11 @@ class SheetCase(Case):
         cfg = self.config
         num = cfg.numerics
         lattice = cfg.domain.lattice()
+        self.workpiece = workpiece.of(cfg.domain, lattice)
+        if self.workpiece.solid and self.workpiece.part.flipped and self.comm.is_root:
+            logger(self.comm).warning(
+                f"domain.mesh = {cfg.domain.mesh!r}: its normals pointed inward (every shell "
+                f"enclosed a negative volume), so all its triangles were flipped")
         return Plan(
             lattice=lattice, numerics=num, parallel=cfg.parallel,
             alpha=cfg.material.diffusivity, t_begin=0.0, t_end=cfg.time.end, rows=self._rows,
@@ -64,25 +70,30 @@ class SheetCase(Case):
             one_sided_scheme=num.surface_scheme if num.walls == "one_sided" else None,
             diffusivity_ratio=max([1.0] + [effect_registry()[name].diffusivity_ratio(p, cfg)
                                            for name, p in cfg.effects.named().items()]),
+            keep=self.workpiece.mask,
         )
 
     def _rows(self, particles) -> Rows:
         """Labels and the row rule, once the particles are distributed."""
         num = self.config.numerics
-        self.lattice = lattice = self.config.domain.lattice()
+        self.lattice = lattice = self.workpiece.lattice
         n = particles.n_owned
         self.ijk = np.ascontiguousarray(lattice.indices(particles.gid).astype(np.int32))
-        self.label = labels.initial_labels(self.ijk, lattice.counts)
+        self.label = self.workpiece.labels(self.ijk)
+        radius = SUPPORT_FACTOR * num.h_over_dx * lattice.dx
         # one-sided walls: the rows of a scheme that grows there get the surface scheme
         self.one_sided_rows = np.zeros(n, dtype=np.bool_)
         if num.walls == "one_sided" and num.scheme in ONE_SIDED_SCHEMES:
-            radius = SUPPORT_FACTOR * num.h_over_dx * lattice.dx
-            self.one_sided_rows = near_faces(particles.positions[:n], lattice.lo, lattice.hi,
-                                             radius, lattice.dx)
+            self.one_sided_rows = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n],
+                                                           radius)
         self.truncated = np.zeros(n, dtype=np.bool_)
-        return Rows(surface=self.surface_flags(np.arange(n)),
-                    template=centre_row(self.ijk[:n], lattice.counts),
-                    use_template=num.template)
+        if self.workpiece.solid and num.truncated_rows == "surface_scheme":
+            # a part's rows cut by its surface are treated as those cut by removal
+            self.truncated = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n],
+                                                      radius)
+        template, found = self.workpiece.template(self.ijk[:n], radius)
+        return Rows(surface=self.surface_flags(np.arange(n)), template=template,
+                    use_template=num.template and found)
 
     def surface_flags(self, rows) -> np.ndarray:
         """Which of the owned ``rows`` are assembled with the surface scheme: WALL and
@@ -155,7 +166,8 @@ class SheetCase(Case):
         self.heat_capacity = mat.density * mat.heat_capacity * p.volume[:n]
         self.context = Context(
             comm=comm, particles=p, halo=built.halo, operator=built.operator, ledger=ledger,
-            material=mat, lattice=self.lattice, ijk=self.ijk, label=self.label,
+            material=mat, lattice=self.lattice, workpiece=self.workpiece, ijk=self.ijk,
+            label=self.label,
             heat_capacity=self.heat_capacity, kernel=cfg.numerics.kernel, dt=built.dt,
             changed=np.zeros(n, dtype=np.bool_), rebuild_rows=self.rebuild_rows)
         watchdog = Watchdog(cfg.watchdog, self.label)

@@ -18,6 +18,7 @@ temperature range. The extremes of the run are kept in two places:
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -41,6 +42,12 @@ class SheetReport:
         self._rebuilt_bound = 0.0
         self._before = (-math.inf, math.inf)
         self._source_rise = 0.0
+        # the depth is measured from the workpiece's top on the beam axis, through it
+        laser = case.config.effects.laser
+        cx, cy = case.workpiece.centre_xy()
+        self.axis = case.workpiece.axis_column(cx + (laser.offset_x if laser else 0.0),
+                                               cy + (laser.offset_y if laser else 0.0))
+        self.bottoms = case.workpiece.column_bottoms()
 
     # --- a check of the step: the temperatures before removal --------------------------
     def local_figures(self, sim) -> list:
@@ -91,10 +98,12 @@ class SheetReport:
         case = self.case
         n = sim.particles.n_owned
         lattice = case.lattice
+        top, thickness = self.axis
         local = _statistics(sim.field, sim.temperature(sim.field), sim.previous, case.label,
                             case.heat_capacity,
                             sim.particles.volume, sim.particles.positions, case.ijk, n,
-                            case.config.material.initial_temperature, lattice.hi[2])
+                            case.config.material.initial_temperature, top, self.bottoms,
+                            lattice.counts[0])
         (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
         sums, maxs = sim.comm.sum_and_max(
             [removed_volume, n0, n1, n2, n3, stored, full_pen, absorbed, lost],
@@ -105,7 +114,7 @@ class SheetReport:
         ledger = sim.context.ledger
         ledger.absorbed += float(sums[7])
         ledger.lost += float(sums[8])
-        cylinder = math.pi * beam_radius(case.config) ** 2 * (lattice.hi[2] - lattice.lo[2])
+        cylinder = math.pi * beam_radius(case.config) ** 2 * thickness
         full = sums[6] > 0
         if full and math.isnan(self.penetration_time):
             self.penetration_time = sim.t
@@ -183,6 +192,7 @@ class SheetReport:
             "particles": comm.sum(sim.particles.n_owned), "ranks": comm.size,
             "steps": sim.step_index, "dt": sim.dt, "t_end": sim.t,
             "effects": [e.name for e in sim.effects],
+            **({"workpiece": case.workpiece.describe()} if case.workpiece.solid else {}),
             "removed_volume_pct": last.get("removed_volume_pct", 0.0),
             "full_penetration": bool(last.get("full_penetration", 0)),
             "penetration_time": self.penetration_time,
@@ -238,6 +248,7 @@ def format_summary(name: str, s: dict, out_dir: str) -> str:
         f"{s['t_end'] * 1e6:.4g} us; chi {s['stability']['chi']} (stable up to "
         f"{s['stability']['chi_stable']:.3g})",
         f"  effects: {', '.join(s['effects']) or 'none (conduction only)'}",
+        *_part_line(s.get("workpiece")),
         f"  removed volume {s['removed_volume_pct']:.2f} % of the beam cylinder; "
         f"full penetration: {pen}; depth {s['penetration_depth'] * 1e6:.2f} um",
         f"  max T {s['max_temperature']:.1f} K; labels: interior {lab['interior']}, wall "
@@ -260,9 +271,17 @@ def format_summary(name: str, s: dict, out_dir: str) -> str:
     return "\n".join(lines)
 
 
+def _part_line(w) -> list:
+    if not w:
+        return []
+    flipped = ", normals flipped outward" if w["flipped"] else ""
+    return [f"  part: {Path(w['source']).name}{flipped}; surface {w['area'] * 1e12:.6g} um^2, "
+            f"{w['unsampled_area'] / w['area'] * 100:.2g} % of it on no particle"]
+
+
 @njit(cache=True)
 def _statistics(state, temperature, previous, label, heat_capacity, volume, positions, ijk, n,
-                t0, top):
+                t0, top, bottoms, nx):
     """Local sums and extremes of a step: the stored energy from the state variable, the
     temperature range and the one-step rise of the state over the live particles."""
     removed_volume = 0.0
@@ -279,7 +298,7 @@ def _statistics(state, temperature, previous, label, heat_capacity, volume, posi
         if lab == REMOVED:
             removed_volume += volume[i]
             depth = max(depth, top - positions[i, 2])
-            if ijk[i, 2] == 0:
+            if ijk[i, 2] == bottoms[ijk[i, 0] + nx * ijk[i, 1]]:
                 full = 1.0
             continue
         u = state[i]

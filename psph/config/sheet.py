@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from psph import checks
+from psph.config import solid as solid_keys
 from psph.config.common import Numerics, Output, Parallel, Watchdog
 from psph.config.effects import Effects
 from psph.config.material import Material
@@ -22,21 +23,46 @@ TRUNCATED_ROWS = ("surface_scheme", "scheme")
 
 @dataclass(frozen=True)
 class Domain:
-    """``[domain]``: the sheet and its lattice spacing, in m (seed section 4.2)."""
+    """``[domain]``: the workpiece and its lattice spacing, in m (seed section 4.2).
+
+    The seed's sheet is the box ``[0, lx] x [0, ly] x [0, lz]``. A part from a mesh file
+    (``mesh``, with its ``units``) or made of primitives (``parts``: boxes, cylinders and
+    spheres, folded in order with union and difference) replaces it; ``rotate``
+    (degrees about x, y, z) and ``translate`` (m) place that part
+    (:mod:`psph.geometry.solid`)."""
+
+    paths: ClassVar[tuple] = ("mesh",)  # resolved against the scene file's folder
 
     dx: float
     lx: float = 100e-6
     ly: float = 200e-6
     lz: float = 150e-6
+    mesh: str = ""  # a closed triangle surface: .stl, .obj, .msh, .vtu, .vtk, .ply, .off
+    units: str = ""  # of the mesh file: "m", "mm" or "um"
+    parts: tuple = ()  # [[domain.parts]]: shape, operation and the shape's keys
+    rotate: tuple = ()  # degrees about x, then y, then z, about the part's centre
+    translate: tuple = ()  # m, after the rotation
 
     def __post_init__(self):
         checks.positive("domain", self, "dx", "lx", "ly", "lz")
+        solid_keys.check(self)
         try:
             self.lattice()
         except ValueError as exc:
-            raise ValueError(f"domain.{exc}") from None
+            text = str(exc)
+            raise ValueError(text if text.startswith("domain.") else f"domain.{text}") from None
+
+    @property
+    def is_solid(self) -> bool:
+        return bool(self.mesh or self.parts)
+
+    def solid(self):
+        """The placed part (:class:`psph.geometry.solid.Solid`), or None for the box."""
+        return solid_keys.solid(self) if self.is_solid else None
 
     def lattice(self) -> Lattice:
+        if self.is_solid:
+            return self.solid().lattice(self.dx)
         return Lattice((0.0, 0.0, 0.0), (self.lx, self.ly, self.lz), self.dx)
 
 
@@ -103,5 +129,7 @@ class Sheet:
     watchdog: Watchdog = field(default_factory=Watchdog)
 
     def __post_init__(self):
+        if self.domain.is_solid:
+            solid_keys.check_numerics(self.domain, self.numerics)
         for name, params in self.effects.named().items():
             registry()[name].check_scene(params, self)

@@ -71,6 +71,7 @@ class Context:
     ledger: Any
     material: Any
     lattice: Any
+    workpiece: Any  # psph.geometry.workpiece: the box or a part (areas, normals, beam axis)
     ijk: np.ndarray
     label: np.ndarray
     heat_capacity: np.ndarray  # rho c_p V of each owned particle, J/K

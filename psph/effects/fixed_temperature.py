@@ -27,14 +27,18 @@ class FixedTemperatureParams:
 
     top: float = 0.0  # the face z = lz
     bottom: float = 0.0  # the face z = 0
+    surface: float = 0.0  # the whole surface (every face of the box, or of a part)
     layers: int = 1  # lattice layers held at each named face
     profile: tuple = ()  # ((z, T), ...): the held particles take T(z) (m, K)
 
     def __post_init__(self):
         s = "effects.fixed_temperature"
-        checks.non_negative(s, self, "top", "bottom")
-        if not (self.top or self.bottom):
-            raise ValueError("effects.fixed_temperature: give top or bottom (K), or both")
+        checks.non_negative(s, self, "top", "bottom", "surface")
+        if not (self.top or self.bottom or self.surface):
+            raise ValueError("effects.fixed_temperature: give top, bottom or surface (K)")
+        if self.surface and (self.top or self.bottom):
+            raise ValueError(f"{s}.surface holds every face, top and bottom included: give "
+                             f"surface alone, or top and bottom")
         if not (isinstance(self.layers, int) and not isinstance(self.layers, bool)
                 and self.layers >= 1):
             raise ValueError(f"{s}.layers = {self.layers!r} must be a whole number of at least 1")
@@ -60,6 +64,12 @@ class FixedTemperature(Update):
     reads = ("temperature",)
     writes = ("temperature",)
 
+    @classmethod
+    def check_scene(cls, params, config) -> None:
+        if config.domain.is_solid and (params.top or params.bottom):
+            raise ValueError("effects.fixed_temperature.top and .bottom hold the box's faces; "
+                             "a part (domain.mesh or domain.parts) has none: use surface")
+
     def __init__(self, params, context):
         super().__init__(params, context)
         ctx = context
@@ -68,8 +78,10 @@ class FixedTemperature(Update):
         rows, targets = [], []
         k = params.layers
         z = ctx.particles.positions[:n, 2]
-        for held, temperature in ((ctx.ijk[:n, 2] >= nz - k, params.top),
-                                  (ctx.ijk[:n, 2] < k, params.bottom)):
+        faces = ((ctx.ijk[:n, 2] >= nz - k, params.top), (ctx.ijk[:n, 2] < k, params.bottom))
+        if params.surface:
+            faces = ((ctx.workpiece.held(ctx.ijk[:n], k), params.surface),)
+        for held, temperature in faces:
             if temperature:
                 chosen = np.flatnonzero(held)
                 if params.profile:

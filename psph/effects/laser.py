@@ -83,7 +83,9 @@ class LaserParams:
     def check_scene(self, config) -> None:
         """The beam must hit the top face and be on before the run ends."""
         d = config.domain
-        if not (abs(self.offset_x) <= d.lx / 2 and abs(self.offset_y) <= d.ly / 2):
+        if d.is_solid:
+            self._check_part(d)
+        elif not (abs(self.offset_x) <= d.lx / 2 and abs(self.offset_y) <= d.ly / 2):
             raise ValueError(
                 f"effects.laser.offset_x, offset_y = ({self.offset_x!r}, {self.offset_y!r}) m "
                 f"put the beam axis off the top face; they must lie within +-lx/2 = "
@@ -94,6 +96,20 @@ class LaserParams:
                 f"effects.laser.start = {self.start!r} s is not before time.end = "
                 f"{config.time.end!r} s: the pulse would never be on"
             )
+
+    def _check_part(self, domain) -> None:
+        from psph.geometry import workpiece
+
+        part = workpiece.of(domain, domain.lattice())
+        cx, cy = part.centre_xy()
+        x, y = cx + self.offset_x, cy + self.offset_y
+        if part.column(x, y) < 0:
+            lo, hi = part.part.bounds()
+            raise ValueError(
+                f"effects.laser.offset_x, offset_y = ({self.offset_x!r}, {self.offset_y!r}) m "
+                f"put the beam axis at (x, y) = ({x:.4g}, {y:.4g}) m, where it misses the part "
+                f"(offsets are from the centre of its x-y extent [{lo[0]:.4g}, {hi[0]:.4g}] x "
+                f"[{lo[1]:.4g}, {hi[1]:.4g}] m)")
 
     @property
     def peak_intensity(self) -> float:
@@ -120,18 +136,31 @@ class Laser(Source):
         super().__init__(params, context)
         ctx = context
         lattice = ctx.lattice
-        self.axis_x = 0.5 * (lattice.lo[0] + lattice.hi[0]) + params.offset_x
-        self.axis_y = 0.5 * (lattice.lo[1] + lattice.hi[1]) + params.offset_y
+        centre = ctx.workpiece.centre_xy()
+        self.axis_x = centre[0] + params.offset_x
+        self.axis_y = centre[1] + params.offset_y
         n = ctx.n_owned
-        fractions = lattice.boundary_fractions(ctx.particles.gid[:n])
-        self.column_area = lattice.dx**2 * fractions[:, 0] * fractions[:, 1]
+        gid = ctx.particles.gid[:n]
+        self.column_area = ctx.workpiece.column_area(gid)
+        # a part's boundary takes its normals from the mesh until removal reaches it
+        self.geometric = ctx.workpiece.normals(gid)
+        self.touched = np.zeros(n, dtype=np.bool_)
         self.index = np.zeros(0, dtype=np.int64)
         self.rate = np.zeros(0)
         self.power = 0.0
         self.normal_z = np.zeros(0)
-        self.void = labels.VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel)
+        self.void = labels.VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel,
+                                       ctx.workpiece.exterior_void)
         self._normal_z = np.full(n, np.nan)
         self.refresh()
+
+    def state(self) -> dict:
+        """A part's particles that removal reached (they take the void's normals)."""
+        return {"touched": self.touched} if self.geometric is not None else {}
+
+    def restore(self, state: dict) -> None:
+        if "touched" in state:
+            self.touched[:] = state["touched"]
 
     def intensity(self, positions) -> np.ndarray:
         """``I(r)`` in W/m^2 at ``positions`` (seed eq. 2 without ``n_z``)."""
@@ -161,6 +190,7 @@ class Laser(Source):
             self._normal_z = np.full(n, np.nan)
         else:
             self._normal_z[changed] = np.nan
+            self.touched |= changed
         need = rows[np.isnan(self._normal_z[rows])]
         if need.size:
             self._normal_z[need] = self.normals(need)[:, 2]
@@ -179,7 +209,11 @@ class Laser(Source):
         ctx = self.context
         if self.params.normals == "labels":
             return labels.normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
-        return self.void(ctx.label, rows)
+        out = self.void(ctx.label, rows)
+        if self.geometric is not None:
+            mesh = ~self.touched[rows] & (np.abs(self.geometric[rows]).sum(axis=1) > 0)
+            out[mesh, :3] = self.geometric[rows[mesh]]
+        return out
 
     def on(self, t) -> bool:
         return self.params.start <= t < self.params.end

@@ -3,7 +3,8 @@ as two effects, ``[effects.convection]`` and ``[effects.radiation]``.
 
 Both act on every live surface particle (WALL and SURFACE: every free surface) with
 the area it represents: its share of the box's faces for a particle on an outer face
-(:meth:`psph.lattice.Lattice.face_areas`; they add up to the box's area exactly), and
+(:meth:`psph.lattice.Lattice.face_areas`; they add up to the box's area exactly), or of
+a part's mesh (:mod:`psph.geometry.surface`; they add up to the mesh's area), and
 ``dx^2`` for a particle on a surface opened by removal. The cooling of particle ``i``
 is ``dT_i/dt -= q_l(T_i) A_i / (rho c_p V_i)``.
 """
@@ -25,14 +26,15 @@ class _SurfaceLoss(Source):
     def __init__(self, params, context):
         super().__init__(params, context)
         n = context.n_owned
-        self.box_area = context.lattice.face_areas(context.particles.gid[:n])
+        self.initial_area = context.workpiece.surface_area(context.particles.gid[:n])
+        self.initial = labels.is_surface(context.label[:n])  # the workpiece's own surface
         self.refresh()
 
     def refresh(self, changed=None):
         ctx = self.context
         self.index = np.flatnonzero(labels.is_surface(ctx.label[: ctx.n_owned]))
-        area = self.box_area[self.index]
-        self.area = np.where(area > 0.0, area, ctx.lattice.dx**2)
+        area = self.initial_area[self.index]
+        self.area = np.where(self.initial[self.index], area, ctx.lattice.dx**2)
         self.per_kelvin = self.area / ctx.heat_capacity[self.index]
 
     def add_rate(self, temperature, t, out) -> float:

@@ -68,14 +68,16 @@ class SlabDecomposition:
 VOLUMES = ("full", "cell")
 
 
-def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0, volumes="full"):
+def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0, volumes="full",
+                       keep=None):
     """This rank's particles of ``lattice``: owned by position, plus ghosts.
 
     Ghosts are every other rank's particles within ``ghost_width`` of this rank's slab
     along the slab axis, received through the halo. ``volumes`` is ``"full"`` (every
     particle ``dx^3``) or ``"cell"`` (the part of its cell inside the box, see
-    :meth:`psph.lattice.Lattice.cell_volumes`). Returns ``(particles, halo,
-    decomposition)``.
+    :meth:`psph.lattice.Lattice.cell_volumes`). ``keep`` (a bool per lattice node, in gid
+    order) keeps only those nodes: a part inside its bounding lattice. Returns
+    ``(particles, halo, decomposition)``.
     """
     if volumes not in VOLUMES:
         raise ValueError(f"unknown volumes {volumes!r}; choose one of {', '.join(VOLUMES)}")
@@ -85,6 +87,8 @@ def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0, v
     # one extra plane each side: jittered particles are owned by position, not by plane
     positions, gid, on_face = lattice.generate(axis, k0 - 1, k1 + 1)
     mine = decomposition.owner(positions[:, axis]) == comm.rank
+    if keep is not None:
+        mine &= keep[gid]
     positions, gid, on_face = positions[mine], gid[mine], on_face[mine]
     halo = Halo.build(comm, decomposition, positions, ghost_width)
     if volumes == "cell":

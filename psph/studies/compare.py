@@ -8,6 +8,7 @@ import numpy as np
 
 from psph.cases.base import run
 from psph.config.sheet import Sheet
+from psph.geometry import workpiece
 from psph.labels import REMOVED
 from psph.parallel.decomposition import SlabDecomposition
 
@@ -17,7 +18,7 @@ def beam_on_cut(config: Sheet, ranks: int) -> Sheet:
     axis = config.parallel.slab_axis
     lattice = config.domain.lattice()
     cut = SlabDecomposition.for_lattice(lattice, ranks, axis).lower[1]
-    centre = 0.5 * (lattice.lo[axis] + lattice.hi[axis])
+    centre = workpiece.of(config.domain, lattice).centre_xy()[axis]  # the beam's reference
     key = "offset_x" if axis == 0 else "offset_y"
     laser = replace(config.effects.laser, **{key: float(cut - centre)})
     return replace(config, effects=config.effects.replace(laser=laser))

@@ -1,0 +1,87 @@
+"""The keys of ``[domain]`` that describe a part instead of the box: their checks, and
+the part they build (cached per process, so validation and set-up read a mesh once)."""
+
+from __future__ import annotations
+
+import functools
+
+from psph.geometry.mesh import UNITS
+
+BOX_DEFAULTS = {"lx": 100e-6, "ly": 200e-6, "lz": 150e-6}
+
+
+def _vector(name, value):
+    from psph.geometry.primitives import vector
+
+    return () if value == () else vector("domain", name, value, "")
+
+
+def check(domain) -> None:
+    """Refuse contradictory keys; turn ``parts`` into :class:`Part` objects."""
+    from psph.geometry.primitives import Part
+
+    if domain.mesh and domain.parts:
+        raise ValueError("domain.mesh and domain.parts both describe the part; give one")
+    if domain.units and not domain.mesh:
+        raise ValueError(f"domain.units = {domain.units!r} applies to domain.mesh, which is "
+                         f"not given (domain.parts are in m)")
+    if domain.mesh and not domain.units:
+        raise ValueError(f"domain.mesh = {domain.mesh!r} needs domain.units: 'm', 'mm' or 'um' "
+                         f"(a mesh file carries no units)")
+    if domain.units and domain.units not in UNITS:
+        raise ValueError(f"domain.units = {domain.units!r} is not known; choose one of "
+                         f"{', '.join(repr(u) for u in UNITS)}")
+    object.__setattr__(domain, "rotate", _vector("rotate", domain.rotate))
+    object.__setattr__(domain, "translate", _vector("translate", domain.translate))
+    if not (domain.mesh or domain.parts):
+        if domain.rotate or domain.translate:
+            raise ValueError("domain.rotate and domain.translate place a part (domain.mesh "
+                             "or domain.parts); the box has none")
+        return
+    changed = [k for k, v in BOX_DEFAULTS.items() if getattr(domain, k) != v]
+    if changed:
+        raise ValueError(f"domain.{changed[0]} sizes the box; a part (domain.mesh or "
+                         f"domain.parts) takes its size from its shape: drop it")
+    if domain.parts:
+        parts = tuple(p if isinstance(p, Part) else Part.from_table(i, p)
+                      for i, p in enumerate(domain.parts))
+        if parts[0].operation != "union":
+            raise ValueError("domain.parts[0].operation must be 'union': a difference needs "
+                             "a part to cut from")
+        object.__setattr__(domain, "parts", parts)
+
+
+@functools.lru_cache(maxsize=8)
+def _build(mesh, units, parts, rotate, translate):
+    from psph.geometry.solid import Solid
+
+    if mesh:
+        return Solid.from_mesh(mesh, units, rotate, translate)
+    return Solid.from_parts(parts, rotate, translate)
+
+
+def solid(domain):
+    return _build(domain.mesh, domain.units, domain.parts, domain.rotate, domain.translate)
+
+
+def check_numerics(domain, numerics) -> None:
+    """A part has no mirror planes and no box cells; it needs a row with a full support."""
+    what = "domain.mesh" if domain.mesh else "domain.parts"
+    if numerics.walls != "one_sided":
+        raise ValueError(f"a part ({what}) has no mirror planes: set numerics.walls = "
+                         f"'one_sided' (got {numerics.walls!r})")
+    if numerics.volumes != "full":
+        raise ValueError(f"a part ({what}) has no box cells: set numerics.volumes = 'full' "
+                         f"(got {numerics.volumes!r})")
+    from psph.geometry.surface import first_full_support
+    from psph.kernels import SUPPORT_FACTOR
+    from psph.labels import lattice_offsets
+
+    lattice = domain.lattice()
+    nx, ny, nz = lattice.counts
+    mask = domain.solid().mask(lattice)
+    if first_full_support(mask, nx, ny, nz,
+                          lattice_offsets(SUPPORT_FACTOR * numerics.h_over_dx)) < 0:
+        raise ValueError(f"domain.dx = {domain.dx!r}: the part ({what}) has no particle whose "
+                         f"whole kernel support (radius {SUPPORT_FACTOR * numerics.h_over_dx:g} "
+                         f"dx) lies inside it; use a smaller domain.dx")

@@ -1,0 +1,98 @@
+"""The conduction of one step of a laser scene against its memory traffic at the triad
+bandwidth, measured in the same run (issue 13 section 3).
+
+The scene is set up as it runs (``psph.prepare``: template rows, the pair coupling, the
+halo); then, with every rank in step, the conduction of one step (the halo exchange and
+one operator product, what the run's ``conduction`` timer holds for Euler) is timed,
+median over ``--repeats``, and so is a STREAM-like triad ``a = b + s c`` on every rank at
+once. The traffic the product needs at the least, per rank:
+
+- 4 bytes (the column) a nonzero of a template row, whose weights stay in cache, and 12
+  (column and weight) a nonzero of any other row;
+- 8 + 8 (row start and end), 1 (template flag), 8 (the result) a row;
+- 8 a local particle (the field, read once);
+- the halo: 8 a ghost, sent and received.
+
+The bound is that traffic over the triad bandwidth (24 bytes an element, STREAM's
+convention); the ratio ``time / bound`` is at least about 1 for a product limited by
+memory traffic.
+
+    source run/env.sh
+    mpirun -n 2 .venv/bin/python run/bench_conduction.py [--scene laser_1600k]
+
+Appends to ``docs/results/bench_conduction.csv`` (``run/performance_report.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+import psph
+from psph.parallel import world
+from bench_operator import timed, triad  # run/, this script's own folder
+from results_io import append_rows, machine
+
+CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_conduction.csv"
+FIELDS = ["date", "cpu", "scene", "ranks", "particles", "nnz", "template_nnz",
+          "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats"]
+
+
+def traffic(op, particles, halo) -> int:
+    """The least bytes one product and halo exchange of this rank move."""
+    lengths = op.end - op.ptr[:-1]
+    template = int(lengths[op.regular].sum())
+    own = int(lengths.sum()) - template
+    ghosts = particles.n_local - particles.n_owned
+    return 4 * template + 12 * own + 25 * op.n_rows + 8 * particles.n_local + 16 * ghosts, \
+        template
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--scene", default="laser_1600k")
+    p.add_argument("--repeats", type=int, default=30)
+    p.add_argument("--triad-mib", type=float, default=256.0, help="size of each triad array")
+    args = p.parse_args()
+    comm = world()
+    case, sim = psph.prepare(psph.load(args.scene, ['output.dir=""']), comm)
+    op, particles, halo = sim.operator, sim.particles, sim.halo
+    field = sim.field.copy()
+    out = np.zeros(particles.n_owned)
+
+    def conduction():
+        halo.update(field)
+        op.apply(field, out, sim.alpha)
+
+    conduction()
+    t_conduction = timed(comm, conduction, args.repeats)
+    n = int(args.triad_mib * 2**20 / 8)
+    a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
+    triad(a, b, c, 3.0)
+    t_triad = timed(comm, lambda: triad(a, b, c, 3.0), 10)
+    mine, template = traffic(op, particles, halo)
+    per_rank = comm.allgather(mine)
+    triad_gbs = comm.sum(24 * n) / t_triad / 1e9
+    # every rank streams at once: the busiest rank's bytes at its share of the bandwidth
+    bound = max(per_rank) / (triad_gbs * 1e9 / comm.size)
+    row = {**machine(), "scene": args.scene, "ranks": comm.size,
+           "particles": comm.sum(particles.n_owned), "nnz": comm.sum(op.nnz),
+           "template_nnz": comm.sum(template), "traffic_mb": round(sum(per_rank) / 1e6, 1),
+           "conduction_ms": round(t_conduction * 1e3, 3), "triad_gbs": round(triad_gbs, 2),
+           "bound_ms": round(bound * 1e3, 3), "ratio": round(t_conduction / bound, 3),
+           "repeats": args.repeats}
+    if comm.is_root:
+        print(f"{args.scene}: {row['particles']:,} particles, {row['nnz']:,} nonzeros "
+              f"({row['template_nnz'] / row['nnz']:.0%} in template rows), {comm.size} rank(s)")
+        print(f"  conduction of one step: {row['conduction_ms']:.2f} ms (median of "
+              f"{args.repeats}); least traffic {row['traffic_mb']:.0f} MB")
+        print(f"  triad {triad_gbs:.2f} GB/s (all ranks at once): bound {row['bound_ms']:.2f} "
+              f"ms; ratio {row['ratio']:.2f} (bar: at most 1.5)")
+        append_rows(CSV, FIELDS, [row])
+
+
+if __name__ == "__main__":
+    main()
