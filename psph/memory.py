@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 import os
 
+import numpy as np
+
 from psph.errors import SetupError
 from psph.kernels import SUPPORT_FACTOR
 
@@ -36,20 +38,25 @@ def neighbours(h_over_dx: float) -> float:
     return 4.0 / 3.0 * math.pi * (SUPPORT_FACTOR * h_over_dx) ** 3
 
 
-def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float, fill=1.0) -> int:
+def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float, per_plane=None) -> int:
     """The most particles (owned and ghost) one of ``ranks`` slabs along ``axis`` holds;
-    ``fill``: the share of the lattice's nodes that are particles (a part)."""
+    ``per_plane``: the particles in each lattice plane along ``axis`` (a part; None: the
+    full lattice)."""
     counts = lattice.counts
     planes = counts[axis]
-    per_plane = lattice.size // planes if fill == 1.0 else math.ceil(fill * lattice.size / planes)
-    ghost_planes = 2 * math.ceil(SUPPORT_FACTOR * h_over_dx) if ranks > 1 else 0
-    own = -(-planes // ranks)
-    return per_plane * min(planes, own + ghost_planes)
+    ghost = math.ceil(SUPPORT_FACTOR * h_over_dx) if ranks > 1 else 0
+    if per_plane is None:
+        own = -(-planes // ranks)
+        return lattice.size // planes * min(planes, own + 2 * ghost)
+    total = np.concatenate([[0], np.cumsum(per_plane)])
+    begin = [(r * planes) // ranks for r in range(ranks)] + [planes]
+    return int(max(total[min(planes, begin[r + 1] + ghost)] - total[max(0, begin[r] - ghost)]
+                   for r in range(ranks)))
 
 
-def estimate(lattice, numerics, ranks: int, axis: int, fill=1.0) -> float:
+def estimate(lattice, numerics, ranks: int, axis: int, per_plane=None) -> float:
     """Predicted peak resident memory of the busiest rank, in bytes."""
-    n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx, fill)
+    n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx, per_plane)
     return PROCESS_BASE + n_local * (PER_PARTICLE + PER_NEIGHBOUR * neighbours(numerics.h_over_dx))
 
 
@@ -68,16 +75,17 @@ def machine_memory() -> float:
 
 
 def refuse_if_too_large(lattice, numerics, comm, axis: int = 0, dx_key="domain.dx",
-                        fill=1.0) -> None:
+                        per_plane=None) -> None:
     """Raise :class:`SetupError` on every rank if the ranks of one node would need more
     memory than the node has (collective)."""
-    per_rank = estimate(lattice, numerics, comm.size, axis, fill)
+    per_rank = estimate(lattice, numerics, comm.size, axis, per_plane)
+    particles = lattice.size if per_plane is None else int(np.sum(per_plane))
     per_node = per_rank * comm.ranks_per_node()
     limit = comm.min(machine_memory())
     if per_node > limit:
         raise SetupError(
             f"this scene needs about {per_node / 1e9:.1f} GB on one node "
-            f"({round(fill * lattice.size):,} particles, about {neighbours(numerics.h_over_dx):.0f} "
+            f"({particles:,} particles, about {neighbours(numerics.h_over_dx):.0f} "
             f"neighbours each, {comm.size} rank(s); {per_rank / 1e9:.2f} GB on the busiest "
             f"rank), more than the node's {limit / 1e9:.1f} GB; use a coarser {dx_key}, a "
             f"smaller numerics.h_over_dx or more nodes, or set parallel.check_memory = "

@@ -95,15 +95,16 @@ def load(name_or_path: str, overrides=()) -> Scene:
     """Read a scene, apply ``section.key=value`` overrides, return the :class:`Scene`."""
     path = resolve(name_or_path)
     data = read(path)
+    _resolve_paths(data, path.parent)  # the file's own paths: against its folder
     for item in overrides:
         apply_override(data, item)
-    _resolve_paths(data, path.parent)
+    _resolve_paths(data, Path.cwd())  # an override's: against the working directory
     return parse(data, source=str(path))
 
 
 def _resolve_paths(data: dict, folder) -> None:
     """Make the file keys a section names in its ``paths`` (a part's mesh file) absolute,
-    against the scene file's folder."""
+    against ``folder``; ``~`` is expanded."""
     cls = _config.cases().get(data.get("case")) if isinstance(data.get("case"), str) else None
     if cls is None:
         return
@@ -113,7 +114,7 @@ def _resolve_paths(data: dict, folder) -> None:
         for key in getattr(hints.get(f.name), "paths", ()):
             value = table.get(key) if isinstance(table, dict) else None
             if isinstance(value, str) and value and not Path(value).is_absolute():
-                table[key] = str((Path(folder) / value).resolve())
+                table[key] = str((Path(folder) / Path(value).expanduser()).resolve())
 
 
 def parse(data: dict, source: str = "<scene>") -> Scene:
@@ -240,7 +241,8 @@ def _require_table(source, section, table):
 def _typed(source, name, value, kind):
     if kind is tuple:  # a table of numbers: a list of [T, value] pairs, checked by its class
         if not isinstance(value, (list, tuple)):
-            raise SceneError(f"{source}: {name} = {value!r} must be a list of [T, value] pairs")
+            raise SceneError(f"{source}: {name} = {value!r} must be a list (docs/scenes.md "
+                             f"gives its form)")
         return tuple(tuple(v) if isinstance(v, list) else v for v in value)
     if kind not in (float, int, str, bool):
         raise SceneError(f"{source}: {name}: unsupported type {kind!r} in the schema")

@@ -108,6 +108,15 @@ def check_step_count(plan: Plan, chi: float) -> tuple[int, float]:
     return steps, dt
 
 
+def _per_plane(plan: Plan):
+    """The particles in each lattice plane along the slab axis (None: every node is one)."""
+    if plan.keep is None:
+        return None
+    nx, ny, nz = plan.lattice.counts
+    axis = plan.parallel.slab_axis
+    return plan.keep.reshape(nz, ny, nx).sum(axis=tuple(a for a in (0, 1, 2) if a != 2 - axis))
+
+
 def discretise(plan: Plan, comm, check=True):
     """Steps 1 to 5 of the module docstring: ``(particles, halo, operator, marks)``
     (collective); ``marks`` has the wall clock after each step and the bytes of the
@@ -119,8 +128,7 @@ def discretise(plan: Plan, comm, check=True):
         check_step_count(plan, num.chi)  # auto_chi only lowers chi: refuse early if hopeless
         if plan.parallel.check_memory:
             memory.refuse_if_too_large(plan.lattice, num, comm, plan.parallel.slab_axis,
-                                       plan.dx_key, fill=1.0 if plan.keep is None
-                                       else float(np.mean(plan.keep)))
+                                       plan.dx_key, per_plane=_per_plane(plan))
     dx = plan.lattice.dx
     h = num.h_over_dx * dx
     radius = SUPPORT_FACTOR * h

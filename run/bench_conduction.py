@@ -26,7 +26,6 @@ Appends to ``docs/results/bench_conduction.csv`` (``run/performance_report.py``)
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np

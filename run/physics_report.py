@@ -157,6 +157,8 @@ def verify_section():
             out.append(f"| {r['case']} | {r['quantity']} | {r['dx'] * 1e6:g} | "
                        f"{r['error']:.3g} | {r['tolerance']:.3g} | {fmt(r['order'], '.2f')} "
                        f"| {'yes' if r['ok'] else 'no'} |")
+        orders = ", then ".join(f"{r['order']:.2f}" for r in rows
+                                if r["case"] == "sphere_cooling" and r["order"] is not None)
         out += ["", "`mpirun -n 2 .venv/bin/python -m psph verify --json "
                 "docs/results/verify.json`.", "",
                 "`sphere_cooling` is the curved part (`psph/studies/curved.py`): a sphere of "
@@ -165,7 +167,7 @@ def verify_section():
                 "`theta(0) = 2 sum (-1)^(n+1) exp(-n^2 pi^2 Fo)` at its centre (a node). "
                 "It has no mirror planes: its walls are one-sided, and its rows cut by the "
                 "surface use the surface scheme. The held layer lies about dx/2 inside R, "
-                "so first order is expected; it converges faster (1.72, then 1.43).", ""]
+                f"so first order is expected; it converges faster ({orders}).", ""]
     return out
 
 

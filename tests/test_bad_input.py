@@ -152,7 +152,7 @@ CASES = [
     ("negative latent heat", ["laser_27k", "--set", "material.latent_heat_fusion=-2.7e5"], "material.latent_heat_fusion = -270000.0 must be zero or positive"),
     ("liquidus below the solidus", ["laser_27k", "--set", "material.solidus_temperature=1700", "--set", "material.liquidus_temperature=1650"], "material.liquidus_temperature = 1650.0 K is below material.solidus_temperature = 1700.0 K"),
     ("table not increasing in T", ["laser_27k", "--set", "material.conductivity_table=[[300,13],[1700,30],[1200,25]]"], "material.conductivity_table is not increasing in T: point 2 has T = 1200.0 K"),
-    ("a table that is a number", ["laser_27k", "--set", "material.heat_capacity_table=470"], "material.heat_capacity_table = 470 must be a list of [T, value] pairs"),
+    ("a table that is a number", ["laser_27k", "--set", "material.heat_capacity_table=470"], "material.heat_capacity_table = 470 must be a list"),
     ("unknown material", ["laser_27k", "--set", "material.name='ss361l'"], "material.name = 'ss361l' is not a built-in material (did you mean 'ss316l'?)"),
     ("vaporisation without a boiling point", ["laser_27k", "--set", "effects.enthalpy.latent_heat=true", "--set", "material.latent_heat_fusion=2.7e5", "--set", "effects.removal.model='vaporisation'"], "effects.removal.model = 'vaporisation' needs material.boiling_temperature"),
     ("melt removal without the enthalpy", ["laser_27k", "--set", "effects.removal.model='melt'"], "effects.removal.model = 'melt' needs [effects.enthalpy]"),
@@ -160,15 +160,15 @@ CASES = [
     ("enthalpy without latent heat or tables", ["laser_27k", "--set", "effects.enthalpy.latent_heat=true"], "[effects.enthalpy] needs a material with a latent heat"),
     ("unknown coupling", ["laser_27k", "--set", "numerics.coupling='pair'"], "numerics.coupling = 'pair' is not known (did you mean 'pairs'?)"),
     # workpieces from mesh files and primitives
-    ("mesh not closed", ["{tmp}/mesh.toml", "--set", "domain.mesh='open.stl'"], "is not closed: 3 edges belong to one triangle only"),
-    ("mesh not a manifold", ["{tmp}/mesh.toml", "--set", "domain.mesh='fins.stl'"], "is not a manifold: 1 edges are shared by more than two triangles"),
-    ("mesh with mixed orientations", ["{tmp}/mesh.toml", "--set", "domain.mesh='mixed.stl'"], "its triangles are not consistently oriented"),
+    ("mesh not closed", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/open.stl'"], "is not closed: 3 edges belong to one triangle only"),
+    ("mesh not a manifold", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/fins.stl'"], "is not a manifold: 1 edges are shared by more than two triangles"),
+    ("mesh with mixed orientations", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/mixed.stl'"], "its triangles are not consistently oriented"),
     ("mesh smaller than a few dx", ["{tmp}/mesh.toml", "--set", "domain.dx=30e-6"], "less than 4 lattice steps; use dx <= 2.5e-05"),
     ("mesh without units", ["{tmp}/meshnounits.toml"], "needs domain.units: 'm', 'mm' or 'um'"),
     ("mesh with unknown units", ["{tmp}/mesh.toml", "--set", "domain.units='inch'"], "domain.units = 'inch' is not known"),
-    ("mesh file missing", ["{tmp}/mesh.toml", "--set", "domain.mesh='nosuch.stl'"], "nosuch.stl': no such file"),
-    ("mesh file unreadable", ["{tmp}/mesh.toml", "--set", "domain.mesh='garbage.stl'"], "cannot be read as a mesh"),
-    ("mesh of unknown format", ["{tmp}/mesh.toml", "--set", "domain.mesh='part.xyz'"], "unknown mesh format '.xyz'"),
+    ("mesh file missing", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/nosuch.stl'"], "nosuch.stl': no such file"),
+    ("mesh file unreadable", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/garbage.stl'"], "cannot be read as a mesh"),
+    ("mesh of unknown format", ["{tmp}/mesh.toml", "--set", "domain.mesh='{tmp}/part.xyz'"], "unknown mesh format '.xyz'"),
     ("mesh with a box size", ["{tmp}/meshboxsize.toml"], "domain.lx sizes the box"),
     ("mesh with mirror walls", ["{tmp}/meshmirror.toml"], "has no mirror planes: set numerics.walls = 'one_sided'"),
     ("beam misses the part", ["{tmp}/meshbeam.toml"], "where it misses the part"),
@@ -283,7 +283,7 @@ def test_every_kind_exits_2_on_every_rank_in_process(tmp_path_factory, comm):
             failures.append((case[0], code, text))
         if elapsed > LIMIT_S:
             failures.append((case[0], "slow", elapsed))
-    assert comm.all(not failures), failures
+    assert comm.all(not failures), comm.allgather(failures)
 
 
 def numeric_keys():

@@ -216,3 +216,94 @@ def test_the_shipped_part_scenes_set_up(path, comm):
     case, sim = base.prepare(scene.load(str(path), ['output.dir=""']).config, comm)
     assert comm.sum(sim.particles.n_owned) == int(case.workpiece.mask.sum()) > 20_000
     assert comm.sum(int(sim.operator.regular.sum())) > 0.1 * comm.sum(sim.particles.n_owned)
+
+
+def test_a_face_two_unions_share_counts_once():
+    """Two boxes flush side by side: the fold's surface is one 30 x 20 x 10 box's."""
+    solid = Solid.from_parts((Part("box", lo=(0, 0, 0), hi=(20e-6, 20e-6, 10e-6)),
+                              Part("box", lo=(10e-6, 0, 0), hi=(30e-6, 20e-6, 10e-6))))
+    lattice = solid.lattice(1e-6)
+    _, area, _, lost = solid.surface(lattice, solid.mask(lattice))
+    assert lost == 0.0 and area.sum() == pytest.approx(2200e-12, rel=1e-12)
+
+
+def test_an_inverted_shell_is_a_cavity_only_inside_another():
+    """A shell pointing inward inside a larger one is a cavity (kept); beside it, it is
+    an inverted body and refused."""
+    outer = box_corners((0, 0, 0), (10, 10, 10))
+    inner = box_corners((4, 4, 4), (6, 6, 6))[:, ::-1]
+    beside = box_corners((20, 0, 0), (22, 2, 2))[:, ::-1]
+    for corners, ok in ((np.concatenate([outer, inner]), True),
+                        (np.concatenate([outer, beside]), False)):
+        tri = np.arange(corners.shape[0] * 3).reshape(-1, 3)
+        if ok:
+            s = meshes.closed_surface(corners.reshape(-1, 3), tri)
+            assert s.volume == pytest.approx(1000 - 8) and not s.flipped
+        else:
+            with pytest.raises(ValueError, match="lies inside no other shell"):
+                meshes.closed_surface(corners.reshape(-1, 3), tri)
+
+
+def test_the_vertical_edges_of_a_diamond_are_kept():
+    """A box turned 45 degrees about z, its vertical edges on lattice columns: the rays
+    beside each edge find it (eight offsets), as the exact test does."""
+    lo, hi = (0.0, 0.0, 0.0), (10 * 2**0.5 * 1e-6, 10 * 2**0.5 * 1e-6, 6e-6)
+    centre = 0.5 * np.array(hi)
+    mesh = _solid(box_corners(lo, hi) - centre, (0.0, 0.0, 45.0))
+    primitive = Solid.from_parts((Part("box", lo=tuple(-centre), hi=tuple(centre)),),
+                                 (0.0, 0.0, 45.0))
+    lattice = Lattice((-12e-6, -12e-6, -5e-6), (12e-6, 12e-6, 5e-6), 1e-6)
+    a, b = mesh.mask(lattice), primitive.mask(lattice)
+    xyz = np.asarray(lattice.lo) + lattice.indices(np.arange(lattice.size)) * 1e-6
+    corner = np.isclose(np.abs(xyz[:, 0]) + np.abs(xyz[:, 1]), 10e-6) & (
+        np.isclose(xyz[:, 0], 0.0, atol=1e-12) | np.isclose(xyz[:, 1], 0.0, atol=1e-12)) & (
+        np.abs(xyz[:, 2]) <= 3e-6 + 1e-12)
+    assert corner.sum() == 4 * 7 and a[corner].all() and np.array_equal(a, b)
+
+
+def test_a_mesh_given_with_set_is_found_from_the_working_directory(tmp_path, monkeypatch):
+    import shutil
+
+    from psph import scene
+
+    shutil.copy(ROOT / "run" / "parts" / "blade.stl", tmp_path / "part.stl")
+    monkeypatch.chdir(tmp_path)
+    cfg = scene.load("laser_27k", ["domain.mesh='part.stl'", "domain.units='mm'",
+                                   "domain.lx=100e-6", "numerics.walls='one_sided'",
+                                   "numerics.volumes='full'", "domain.dx=4e-6"]).config
+    assert cfg.domain.mesh == str(tmp_path / "part.stl")
+
+
+def test_a_ring_without_a_beam_reports_a_finite_removed_volume(comm):
+    """The beam's axis misses a ring: the report's cylinder takes the part's height."""
+    from psph.cases import base
+    from psph.effects.fixed_temperature import FixedTemperatureParams
+    from psph.studies.curved import sphere_config
+    from psph.studies.verification import only
+
+    cfg = sphere_config(2.5e-6)
+    ring = (Part("cylinder", centre=(0.0, 0.0, 0.0), radius=30e-6, height=20e-6),
+            Part("cylinder", operation="difference", centre=(0.0, 0.0, 0.0), radius=12e-6,
+                 height=20e-6))
+    cfg = replace(cfg, domain=replace(cfg.domain, parts=ring), time=replace(cfg.time, end=2e-6))
+    s = base.run(only(cfg, fixed_temperature=FixedTemperatureParams(surface=300.0)),
+                 comm)["summary"]
+    assert s["removed_volume_pct"] == 0.0 and s["particles"] > 1000
+
+
+def test_the_memory_estimate_counts_a_part_s_busiest_slab():
+    """A sphere on 3 ranks: the middle slab holds more than a third; the estimate's
+    count per slab (owned and ghost planes) is the exact count of its planes."""
+    from psph import memory
+    from psph.parallel.decomposition import SlabDecomposition
+
+    solid = Solid.from_parts((Part("sphere", centre=(0.0, 0.0, 0.0), radius=30e-6),))
+    lattice = solid.lattice(2e-6)
+    nx, ny, nz = lattice.counts
+    mask = solid.mask(lattice).reshape(nz, ny, nx)
+    per_plane = mask.sum(axis=(0, 2))  # along y
+    slabs = SlabDecomposition.for_lattice(lattice, 3, 1)
+    ghost = 3  # 2h / dx at h = 1.5 dx
+    exact = max(int(mask[:, max(0, b - ghost):e + ghost].sum())
+                for b, e in zip(slabs.plane_begin, slabs.plane_end))
+    assert memory.slab_particles(lattice, 3, 1, 1.5, per_plane) == exact > mask.sum() / 3 * 1.3

@@ -259,3 +259,25 @@ def test_a_checkpoint_of_another_scene_is_refused(tmp_path):
         code, _, err = mpirun(ranks, "--restart", str(big))
         assert code == 2, err
         assert err.count("psph: error: ") == 1 and "not this scene's checkpoint" in err
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # meshio's STL sniffing
+def test_a_checkpoint_of_a_changed_mesh_is_refused(tmp_path):
+    """The part's mesh file was edited after the checkpoint (here: scaled by 1 + 1e-9,
+    the same particles): the checkpoint's part is not this part, exit 2 and one line."""
+    import shutil
+
+    import meshio
+
+    for name in ("drill_blade.toml", "blade.stl"):
+        shutil.copy(ROOT / "run" / "parts" / name, tmp_path / name)
+    out = tmp_path / "out"
+    code, _, err = mpirun(2, str(tmp_path / "drill_blade.toml"), "--out", str(out), "--set",
+                          "time.end=8e-6", "--set", "output.checkpoint_every=5", "--set",
+                          "output.interval=0.0")
+    assert code == 0, err
+    mesh = meshio.read(tmp_path / "blade.stl")
+    meshio.write_points_cells(tmp_path / "blade.stl", mesh.points * (1 + 1e-9), mesh.cells)
+    code, _, err = mpirun(2, "--restart", str(out))
+    lines = [line for line in err.splitlines() if line.startswith("psph: error: ")]
+    assert code == 2 and len(lines) == 1 and "written for another part" in lines[0], err

@@ -253,8 +253,17 @@ class SheetCase(Case):
     # --- checkpoints -----------------------------------------------------------------
     def state(self) -> dict:
         n = self.sim.particles.n_owned
+        part = {"workpiece": self.workpiece.part.digest()} if self.workpiece.solid else {}
         return {"label": self.label[:n], "truncated": self.truncated,
-                **self.reporter.state()}
+                **self.reporter.state(), **part}
+
+    def verify(self, state: dict):
+        """Refuse a checkpoint of another part (another mesh, or placed otherwise)."""
+        if self.workpiece.solid and state.get("workpiece") != self.workpiece.part.digest():
+            return (f"the checkpoint was written for another part (digest "
+                    f"{state.get('workpiece')}, this scene's {self.workpiece.part.digest()}): "
+                    f"the mesh file changed, or its placement")
+        return None
 
     def restore(self, state: dict) -> None:
         n = self.sim.particles.n_owned

@@ -114,7 +114,7 @@ class SheetReport:
         ledger = sim.context.ledger
         ledger.absorbed += float(sums[7])
         ledger.lost += float(sums[8])
-        cylinder = math.pi * beam_radius(case.config) ** 2 * thickness
+        cylinder = math.pi * beam_radius(case.config) ** 2 * thickness  # > 0 (axis_column)
         full = sums[6] > 0
         if full and math.isnan(self.penetration_time):
             self.penetration_time = sim.t

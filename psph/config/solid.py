@@ -3,11 +3,12 @@ the part they build (cached per process, so validation and set-up read a mesh on
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import os
 
 from psph.geometry.mesh import UNITS
 
-BOX_DEFAULTS = {"lx": 100e-6, "ly": 200e-6, "lz": 150e-6}
 
 
 def _vector(name, value):
@@ -38,7 +39,8 @@ def check(domain) -> None:
             raise ValueError("domain.rotate and domain.translate place a part (domain.mesh "
                              "or domain.parts); the box has none")
         return
-    changed = [k for k, v in BOX_DEFAULTS.items() if getattr(domain, k) != v]
+    defaults = {f.name: f.default for f in dataclasses.fields(domain)}
+    changed = [k for k in ("lx", "ly", "lz") if getattr(domain, k) != defaults[k]]
     if changed:
         raise ValueError(f"domain.{changed[0]} sizes the box; a part (domain.mesh or "
                          f"domain.parts) takes its size from its shape: drop it")
@@ -52,7 +54,7 @@ def check(domain) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def _build(mesh, units, parts, rotate, translate):
+def _build(mesh, units, parts, rotate, translate, stamp):
     from psph.geometry.solid import Solid
 
     if mesh:
@@ -61,7 +63,16 @@ def _build(mesh, units, parts, rotate, translate):
 
 
 def solid(domain):
-    return _build(domain.mesh, domain.units, domain.parts, domain.rotate, domain.translate)
+    """The domain's part, read once per process (again if the mesh file changed)."""
+    stamp = None
+    if domain.mesh:
+        try:
+            st = os.stat(domain.mesh)
+            stamp = (st.st_mtime_ns, st.st_size)
+        except OSError:
+            pass  # the reader says what is wrong
+    return _build(domain.mesh, domain.units, domain.parts, domain.rotate, domain.translate,
+                  stamp)
 
 
 def check_numerics(domain, numerics) -> None:

@@ -56,7 +56,7 @@ class LaserParams:
     power: float = 100.0  # P_L, W
     absorptivity: float = 0.4  # a_L
     beam_radius: float = 25e-6  # r_b, m
-    offset_x: float = 0.0  # beam axis relative to the centre of the top face, m
+    offset_x: float = 0.0  # beam axis relative to the centre of the top face (a part's x-y extent), m
     offset_y: float = 0.0
     start: float = 0.0  # pulse on for start <= t < end, s
     end: float = 150e-6
@@ -208,9 +208,10 @@ class Laser(Source):
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
         ctx = self.context
         if self.params.normals == "labels":
-            return labels.normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
-        out = self.void(ctx.label, rows)
-        if self.geometric is not None:
+            out = labels.normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
+        else:
+            out = self.void(ctx.label, rows)
+        if self.geometric is not None:  # a part's own surface: the mesh's normals
             mesh = ~self.touched[rows] & (np.abs(self.geometric[rows]).sum(axis=1) > 0)
             out[mesh, :3] = self.geometric[rows[mesh]]
         return out

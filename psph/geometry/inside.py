@@ -6,9 +6,10 @@ covers it. Every edge function is evaluated with the edge's endpoints in one can
 order, so the two triangles that share an edge see exactly opposite values and a ray
 through the edge is counted by exactly one of them: the test is watertight without
 random jitter. A ray exactly through an edge or vertex (a mesh aligned with the lattice)
-is moved by a tiny fixed offset; the four offsets ``(+-e1, +-e2)`` are each watertight,
-and a node is inside if it is inside for any of them, so nodes *on* the surface (the
-faces of an aligned box) are kept, as on the box lattice. Along a ray, crossings of
+is moved by a tiny fixed offset; the eight offsets (45 degrees apart) are each
+watertight, and a node is inside if it is inside for any of them, so nodes *on* the
+surface (the faces, edges and corners of an aligned box, an apex) are kept, as on the
+box lattice. Along a ray, crossings of
 faces that point down enter the part and those that point up leave it; a node is
 inside where that winding number is positive (the nonzero rule), within ``TOLERANCE``
 of a crossing included.
@@ -19,12 +20,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-OFFSETS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]) * np.array(
-    [7.548776662e-7, 5.698402910e-7])
-"""The rays' offsets from the column, in lattice spacings (irrational ratios)."""
+OFFSETS = 1e-8 * np.stack([np.cos(0.1 + np.arange(8) * np.pi / 4),
+                           np.sin(0.1 + np.arange(8) * np.pi / 4)], axis=1)
+"""The rays' offsets from the column, in lattice spacings: eight directions 45 degrees
+apart, none along an axis, so every convex vertical edge's wedge holds one."""
 
 TOLERANCE = 1e-6
-"""A node within this many lattice spacings of a crossing counts as on the surface."""
+"""A node within this many lattice spacings of a crossing counts as on the surface
+(far above the offsets, so a ray beside an apex still reaches the apex's node)."""
 
 
 @njit(cache=True, inline="always")
@@ -44,23 +47,27 @@ def _crossings(uv, z, nx, ny, offsets, fill, col, pert, zc, sign):
         u0, v0 = uv[t, 0, 0], uv[t, 0, 1]
         u1, v1 = uv[t, 1, 0], uv[t, 1, 1]
         u2, v2 = uv[t, 2, 0], uv[t, 2, 1]
-        area = _edge(u0, v0, u1, v1, u2, v2)
-        if area == 0.0:
+        if _edge(u0, v0, u1, v1, u2, v2) == 0.0:
             continue  # a vertical triangle: no ray crosses it
-        s = 1.0 if area > 0.0 else -1.0
-        i0 = max(0, int(np.ceil(min(u0, u1, u2) - 1e-5)))
-        i1 = min(nx - 1, int(np.floor(max(u0, u1, u2) + 1e-5)))
-        j0 = max(0, int(np.ceil(min(v0, v1, v2) - 1e-5)))
-        j1 = min(ny - 1, int(np.floor(max(v0, v1, v2) + 1e-5)))
+        i0 = max(0, int(np.ceil(min(u0, u1, u2) - 1e-6)))
+        i1 = min(nx - 1, int(np.floor(max(u0, u1, u2) + 1e-6)))
+        j0 = max(0, int(np.ceil(min(v0, v1, v2) - 1e-6)))
+        j1 = min(ny - 1, int(np.floor(max(v0, v1, v2) + 1e-6)))
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 for k in range(offsets.shape[0]):
                     pu = i + offsets[k, 0]
                     pv = j + offsets[k, 1]
-                    w0 = _edge(u1, v1, u2, v2, pu, pv) * s
-                    w1 = _edge(u2, v2, u0, v0, pu, pv) * s
-                    w2 = _edge(u0, v0, u1, v1, pu, pv) * s
-                    if w0 <= 0.0 or w1 <= 0.0 or w2 <= 0.0:
+                    w0 = _edge(u1, v1, u2, v2, pu, pv)
+                    w1 = _edge(u2, v2, u0, v0, pu, pv)
+                    w2 = _edge(u0, v0, u1, v1, pu, pv)
+                    # inside: the three of one sign (its edges' own values, so a ray through
+                    # a shared edge is counted by exactly one of its two triangles)
+                    if w0 > 0.0 and w1 > 0.0 and w2 > 0.0:
+                        s = 1.0  # counter-clockwise seen from above: the face points up
+                    elif w0 < 0.0 and w1 < 0.0 and w2 < 0.0:
+                        s = -1.0
+                    else:
                         continue
                     if fill:
                         col[count] = i + nx * j

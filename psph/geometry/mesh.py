@@ -63,15 +63,20 @@ def read(path, units: str, key: str = "domain.mesh") -> Surface:
                          f"use one of {', '.join(SUFFIXES)}")
     if not path.is_file():
         raise ValueError(f"{key} = {str(path)!r}: no such file")
+    import contextlib
+    import io
     import warnings
 
     import meshio
 
     try:
-        with warnings.catch_warnings():  # its STL sniffing overflows on ASCII files
-            warnings.simplefilter("ignore", RuntimeWarning)
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore", RuntimeWarning)  # its STL sniffing overflows
             mesh = meshio.read(path)
-    except (Exception, SystemExit) as exc:  # meshio calls sys.exit when no reader fits
+    except SystemExit:  # meshio prints and exits when no reader fits
+        raise ValueError(f"{key} = {str(path)!r} cannot be read as a mesh (meshio found no "
+                         f"reader for it)") from None
+    except Exception as exc:
         raise ValueError(f"{key} = {str(path)!r} cannot be read as a mesh "
                          f"({type(exc).__name__}: {exc})") from None
     blocks = [np.asarray(c.data, dtype=np.int64) for c in mesh.cells if c.type == "triangle"]
@@ -107,11 +112,11 @@ def closed_surface(points, triangles, what: str = "the surface") -> Surface:
     directed = np.sort(edges @ np.array([n, 1]))
     reverse = edges[:, ::-1] @ np.array([n, 1])
     found = np.searchsorted(directed, reverse).clip(max=directed.size - 1)
-    against = int(np.count_nonzero(directed[found] != reverse))
+    against = int(np.count_nonzero(directed[found] != reverse)) // 2  # both copies miss
     if against:
         raise ValueError(f"{what}: its triangles are not consistently oriented ({against} edges "
                          f"run the same way in both their triangles); re-orient the mesh")
-    volumes = _shell_volumes(tri, edges, n, signed_volumes(unique, tri))
+    shell, volumes = _shell_volumes(tri, n, signed_volumes(unique, tri))
     flipped = False
     if np.all(volumes < 0):
         tri = tri[:, ::-1].copy()
@@ -120,11 +125,32 @@ def closed_surface(points, triangles, what: str = "the surface") -> Surface:
         raise ValueError(f"{what}: its shells enclose volumes of both signs "
                          f"({', '.join(f'{v:.3g}' for v in volumes)} m^3) with a negative "
                          f"total, so which side is inside is ambiguous; orient it outward")
+    else:  # a negative shell is a cavity only inside a positive one
+        outer = np.isin(shell, np.flatnonzero(volumes > 0))
+        for k in np.flatnonzero(volumes < 0):
+            point = unique[tri[shell == k][0, 0]]
+            if winding_number(unique[tri[outer]], point) < 0.5:
+                raise ValueError(
+                    f"{what}: shell {k} encloses a negative volume ({volumes[k]:.3g} m^3) and "
+                    f"lies inside no other shell: its normals point inward; orient it outward")
     return Surface(unique, np.ascontiguousarray(tri), flipped)
 
 
-def _shell_volumes(tri, edges, n, volumes) -> np.ndarray:
-    """The signed volume of each connected shell (triangles joined by points)."""
+def winding_number(corners, point) -> float:
+    """The generalised winding number of the triangles ``corners`` ``(m, 3, 3)`` about
+    ``point``: the solid angle they subtend over 4 pi (1 inside a closed outward shell,
+    0 outside)."""
+    a, b, c = (corners[:, k] - point for k in range(3))
+    la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    div = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la
+           + np.einsum("ij,ij->i", c, a) * lb)
+    return float(np.sum(2.0 * np.arctan2(det, div)) / (4.0 * np.pi))
+
+
+def _shell_volumes(tri, n, volumes):
+    """``(shell of each triangle, signed volume of each shell)``: connected shells are
+    triangles joined by points."""
     parent = np.arange(n)
     pairs = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]]])
     while True:  # label propagation: every point takes the smallest label it touches
@@ -137,4 +163,4 @@ def _shell_volumes(tri, edges, n, volumes) -> np.ndarray:
             break
         parent = new
     shell = np.unique(parent[tri[:, 0]], return_inverse=True)[1].reshape(-1)
-    return np.bincount(shell, weights=volumes)
+    return shell, np.bincount(shell, weights=volumes)

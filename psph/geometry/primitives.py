@@ -8,6 +8,7 @@ them in order with ``union`` and ``difference`` (:mod:`psph.geometry.solid`).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -136,6 +137,15 @@ class Part:
             local[..., 0], local[..., 1], local[..., 2])
         return world + np.asarray(self.centre)
 
+    def sagitta(self) -> float:
+        """How far the triangulation lies inside the exact surface, at the most (m)."""
+        if self.shape == "box":
+            return 0.0
+        if self.shape == "cylinder":
+            return self.radius * (1.0 - math.cos(math.pi / SEGMENTS))
+        points, tri = icosphere(5)
+        return self.radius * (1.0 - float(np.linalg.norm(points[tri].mean(axis=1), axis=1).min()))
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         if self.shape == "box":
             return np.asarray(self.lo), np.asarray(self.hi)
@@ -156,6 +166,7 @@ def box_corners(lo, hi) -> np.ndarray:
     return v[np.array(tri)]
 
 
+@functools.lru_cache(maxsize=8)
 def icosphere(level: int) -> tuple[np.ndarray, np.ndarray]:
     """A unit sphere: the icosahedron subdivided ``level`` times, ``(points, triangles)``
     (``20 * 4**level`` outward triangles)."""

@@ -91,8 +91,10 @@ class Solid:
             raise ValueError(
                 f"{key} = {dx!r}: the part is {side[a]:.4g} m thick along {'xyz'[a]}, less than "
                 f"{MIN_SIDE} lattice steps; use dx <= {side[a] / MIN_SIDE:.4g}")
-        first = np.floor(lo / dx) - 1.0
-        last = np.ceil(hi / dx) + 1.0
+        # snap bounds within 1e-4 dx of a node onto it (float32 files), then pad by one node
+        lo, hi = _snap(lo / dx), _snap(hi / dx)
+        first = np.floor(lo) - 1.0
+        last = np.ceil(hi) + 1.0
         return Lattice(tuple(first * dx), tuple(first * dx + (last - first) * dx), dx)
 
     def inside(self, points, tolerance) -> np.ndarray:
@@ -126,20 +128,46 @@ class Solid:
         """``(gid, area, normal, lost)`` of the boundary nodes (:func:`boundary_surface`)."""
         if not self.parts:
             return boundary_surface(self.corners, lattice, mask)
-        step = 0.1 * lattice.dx  # beyond the facets' sagitta (R < 270 dx for a sphere)
+        # a step across the surface, beyond the facets' sagitta from the exact shapes
+        step = max(0.1 * lattice.dx, 2.0 * max(p.sagitta() for p in self.parts))
+        owner = np.repeat(np.arange(len(self.parts)),
+                          [p.corners().shape[0] for p in self.parts])
+        union = np.array([p.operation == "union" for p in self.parts])
 
-        def select(points, normals):
+        def select(points, normals, triangles):
+            """A sample is on the fold's surface where the fold changes across it; on a
+            face two unions share in one plane, only the first union's counts."""
             inner = self.inside(points - step * normals, 0.0)
             outer = self.inside(points + step * normals, 0.0)
-            return inner != outer, np.where(inner, 1.0, -1.0)
+            keep = inner != outer
+            part = owner[triangles]
+            later_union = union[part]
+            below = self.to_body(points - step * normals)
+            above = self.to_body(points + step * normals)
+            for j, p in enumerate(self.parts):
+                if p.operation == "union":  # part j's own surface, facing the same way
+                    keep &= ~(later_union & (part > j) & p.inside(below, 0.0)
+                              & ~p.inside(above, 0.0))
+            return keep, np.where(inner, 1.0, -1.0)
 
         return boundary_surface(self.corners, lattice, mask, select)
+
+    def digest(self) -> str:
+        """A fingerprint of the placed part (its triangles, in m)."""
+        import hashlib
+
+        return hashlib.sha256(np.ascontiguousarray(self.corners).tobytes()).hexdigest()[:16]
 
     def area(self) -> float:
         """The area of the triangles (a mesh's surface; for primitives, all of theirs)."""
         c = self.corners
         return float(0.5 * np.linalg.norm(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]),
                                           axis=1).sum())
+
+
+def _snap(v):
+    near = np.round(v)
+    return np.where(np.abs(v - near) < 1e-4, near, v)
 
 
 @functools.lru_cache(maxsize=4)

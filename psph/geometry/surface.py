@@ -148,6 +148,16 @@ def _split(corners, spacing, fill, points, weights, triangle):
 
 
 @njit(cache=True)
+def _split_counts(corners, spacing):
+    """The number of samples of each triangle."""
+    out = np.empty(corners.shape[0], dtype=np.int64)
+    points, weights, triangle = np.empty((0, 3)), np.empty(0), np.empty(0, dtype=np.int64)
+    for t in range(corners.shape[0]):
+        out[t] = _split(corners[t:t + 1], spacing, False, points, weights, triangle)
+    return out
+
+
+@njit(cache=True)
 def _assign(points, weights, normals, lo, dx, mask, nx, ny, nz, slot, area, normal):
     """Give every sample's weight (and weighted normal) to its nearest boundary node
     within two lattice steps; returns the weight that found none."""
@@ -181,16 +191,16 @@ def _assign(points, weights, normals, lo, dx, mask, nx, ny, nz, slot, area, norm
     return lost
 
 
-CHUNK = 4096
-"""Triangles sampled at once."""
+CHUNK = 1_000_000
+"""About the most surface samples held at once (a chunk holds whole triangles)."""
 
 
 def boundary_surface(corners, lattice, mask, select=None):
     """``(gid, area, normal, lost)`` of the boundary nodes: the sorted gids, the area
     (m^2) and unit outward normal of the surface each stands for, and the area that
     found no boundary node. ``corners``: outward triangles ``(m, 3, 3)``; ``select(points,
-    normals) -> (keep, sign)``, if given, keeps the samples on the part's surface and
-    orients their normals (a union or difference of primitives)."""
+    normals, triangles) -> (keep, sign)``, if given, keeps the samples on the part's
+    surface and orients their normals (a union or difference of primitives)."""
     nx, ny, nz = lattice.counts
     gid = boundary_nodes(mask, nx, ny, nz)
     slot = np.full(mask.shape[0], -1, dtype=np.int32)
@@ -199,20 +209,22 @@ def boundary_surface(corners, lattice, mask, select=None):
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     unit = cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-300)[:, None]
     spacing = SUBDIVISION * lattice.dx
-    empty = np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64)
     area = np.zeros(gid.size)
     normal = np.zeros((gid.size, 3))
     lo = np.asarray(lattice.lo, dtype=np.float64)
     lost = 0.0
-    for begin in range(0, corners.shape[0], CHUNK):
-        part = corners[begin:begin + CHUNK]
-        n = _split(part, spacing, False, *empty)
+    counts = _split_counts(corners, spacing)
+    chunk = (np.cumsum(counts) - counts) // CHUNK
+    starts = np.r_[0, np.flatnonzero(np.diff(chunk)) + 1, corners.shape[0]]
+    for begin, stop in zip(starts[:-1], starts[1:]):
+        part = corners[begin:stop]
+        n = int(counts[begin:stop].sum())
         points, weights = np.empty((n, 3)), np.empty(n)
         triangle = np.empty(n, dtype=np.int64)
         _split(part, spacing, True, points, weights, triangle)
         normals = unit[begin + triangle]
         if select is not None:
-            keep, sign = select(points, normals)
+            keep, sign = select(points, normals, begin + triangle)
             points, weights = points[keep], weights[keep]
             normals = normals[keep] * sign[keep, None]
         lost += _assign(points, weights, np.ascontiguousarray(normals), lo, lattice.dx, mask,

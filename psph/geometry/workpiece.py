@@ -180,9 +180,12 @@ class Part:
         return i + nx * j
 
     def axis_column(self, x, y) -> tuple[float, float]:
+        """``(top z, thickness)`` along the vertical through (x, y); where that misses
+        the part (a ring, no beam), the part's whole height."""
         c = self.column(x, y)
         if c < 0:
-            return np.nan, 0.0
+            lo, hi = self.part.bounds()
+            return float(hi[2]), float(hi[2] - lo[2])
         top, bottom = self.column_tops()[c], self.column_bottoms()[c]
         dx = self.lattice.dx
         return self.lattice.lo[2] + top * dx, (top - bottom) * dx
@@ -197,6 +200,7 @@ class Part:
         # a mesh's area is its triangles'; a fold of primitives' is what sampling kept
         area = self.part.area() if not self.part.parts else float(sampled.sum()) + lost
         return {"source": self.part.source, "flipped": self.part.flipped,
+                "digest": self.part.digest(),
                 "particles": int(np.count_nonzero(self.mask)),
                 "lattice": list(self.counts), "bounds": [lo.tolist(), hi.tolist()],
                 "area": area, "sampled_area": float(sampled.sum()),
