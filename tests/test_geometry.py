@@ -307,3 +307,16 @@ def test_the_memory_estimate_counts_a_part_s_busiest_slab():
     exact = max(int(mask[:, max(0, b - ghost):e + ghost].sum())
                 for b, e in zip(slabs.plane_begin, slabs.plane_end))
     assert memory.slab_particles(lattice, 3, 1, 1.5, per_plane) == exact > mask.sum() / 3 * 1.3
+
+
+def test_overlapping_shells_are_refused_and_touching_ones_joined():
+    """Shells that overlap have internal faces (their areas would be wrong): refused.
+    Shells that only touch fill as their union."""
+    lattice = Lattice((-2e-6,) * 3, (12e-6,) * 3, 1e-6)
+    lower = box_corners((0, 0, 0), (10e-6, 10e-6, 5e-6))
+    touching = _solid(np.concatenate([lower, box_corners((0, 0, 5e-6), (10e-6, 10e-6, 10e-6))]))
+    assert touching.mask(lattice).sum() == 11**3
+    overlapping = _solid(np.concatenate([box_corners((0, 0, 0), (10e-6, 10e-6, 6e-6)),
+                                         box_corners((0, 0, 4e-6), (10e-6, 10e-6, 10e-6))]))
+    with pytest.raises(ValueError, match="its shells overlap"):
+        overlapping.mask(lattice)

@@ -81,8 +81,10 @@ def _crossings(uv, z, nx, ny, offsets, fill, col, pert, zc, sign):
 @njit(cache=True)
 def _fill(col, pert, zc, sign, nx, ny, nz, lo_z, dx, tolerance, mask):
     """Mark the nodes where the winding number is positive; returns the number of rays
-    whose crossings do not pair up (an open or self-intersecting surface)."""
+    whose crossings do not pair up (an open or self-intersecting surface), and of the
+    stretches where two shells overlap (winding number 2)."""
     bad = 0
+    deep = 0
     m = 0
     plane = nx * ny
     while m < col.shape[0]:
@@ -91,9 +93,14 @@ def _fill(col, pert, zc, sign, nx, ny, nz, lo_z, dx, tolerance, mask):
             e += 1
         winding = 0
         start = 0.0
+        double = 0.0
         for q in range(m, e):
             before = winding
             winding += sign[q]
+            if winding == 2 and before == 1:
+                double = zc[q]
+            elif winding == 1 and before == 2 and zc[q] - double > tolerance * dx:
+                deep += 1  # longer than round-off: not two shells that touch
             if before <= 0 < winding:
                 start = zc[q]
             elif winding <= 0 < before:
@@ -104,13 +111,14 @@ def _fill(col, pert, zc, sign, nx, ny, nz, lo_z, dx, tolerance, mask):
         if winding != 0:
             bad += 1
         m = e
-    return bad
+    return bad, deep
 
 
 def node_mask(corners, lattice) -> tuple[np.ndarray, int]:
-    """``(mask, bad)``: a bool per lattice node in gid order, true inside the closed
-    surface whose triangles have the corners ``corners`` ``(m, 3, 3)`` (m), and the
-    number of rays whose crossings did not pair up (0 for a valid surface)."""
+    """``(mask, bad, overlaps)``: a bool per lattice node in gid order, true inside the
+    closed surface whose triangles have the corners ``corners`` ``(m, 3, 3)`` (m), the
+    number of rays whose crossings did not pair up (0 for a valid surface), and of the
+    stretches of rays inside two shells at once (0 unless shells overlap)."""
     lo = np.asarray(lattice.lo, dtype=np.float64)
     nx, ny, nz = lattice.counts
     uv = np.ascontiguousarray((corners[:, :, :2] - lo[:2]) / lattice.dx)
@@ -120,8 +128,8 @@ def node_mask(corners, lattice) -> tuple[np.ndarray, int]:
     col, pert, sign = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     zc = np.empty(n)
     _crossings(uv, z, nx, ny, OFFSETS, True, col, pert, zc, sign)
-    order = np.lexsort((-sign, zc, pert, col))  # at one z, entering before leaving
+    order = np.lexsort((sign, zc, pert, col))  # at one z, leaving before entering
     mask = np.zeros(nx * ny * nz, dtype=np.bool_)
-    bad = _fill(col[order], pert[order], zc[order], sign[order], nx, ny, nz, lo[2],
+    bad, deep = _fill(col[order], pert[order], zc[order], sign[order], nx, ny, nz, lo[2],
                 lattice.dx, TOLERANCE, mask)
-    return mask, int(bad)
+    return mask, int(bad), int(deep)

@@ -173,7 +173,11 @@ def _snap(v):
 @functools.lru_cache(maxsize=4)
 def _mask(solid, lattice):
     if not solid.parts:
-        mask, bad = inside.node_mask(solid.corners, lattice)
+        mask, bad, overlaps = inside.node_mask(solid.corners, lattice)
+        if overlaps:
+            raise ValueError(f"domain.mesh = {solid.source!r}: its shells overlap (the lattice "
+                             f"rays pass through two at once {overlaps} times), so its surface "
+                             f"is not the part's; join them into one shell before meshing")
         if bad:
             raise ValueError(f"domain.mesh = {solid.source!r}: {bad} lattice rays cross the "
                              f"surface an odd number of times (self-intersecting?)")
