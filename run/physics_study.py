@@ -3,6 +3,8 @@
     source run/env.sh
     mpirun -n 2 .venv/bin/python run/physics_study.py              # about 25 minutes
     mpirun -n 2 .venv/bin/python run/physics_study.py --sizes 27k,203k   # 1 minute
+    .venv/bin/python run/physics_study.py --from-run out/drilling_12500k --models vaporisation \
+        --sizes 12500k --tag 12500k --window-from docs/results/physics_convergence.csv
     mpirun -n 2 .venv/bin/python run/physics_study.py --sizes 1600k_h1.5 --tag h15 \
         --window-from docs/results/physics_convergence.csv   # 1.6M at h = 1.5 dx, 30 min
 
@@ -85,6 +87,59 @@ def mean_depth(fields, times, cfg):
     return cumulative[index] / area
 
 
+def from_run(out_dir, model, size, window):
+    """The row of a run made apart (``python -m psph ... --out DIR``, perhaps over several
+    jobs with ``--restart``), finished or not: its fields at the end, or its particles'
+    removal times at its latest checkpoint, with the series up to there."""
+    import csv
+    import json
+
+    from psph.scene import from_data
+
+    out = pathlib.Path(out_dir)
+    cfg = from_data(json.loads((out / "scene.json").read_text())).config
+    series = list(csv.DictReader(open(out / "diagnostics.csv")))
+    if (out / "fields.npz").exists() and (out / "summary.json").exists():
+        fields = dict(np.load(out / "fields.npz"))
+        s = json.loads((out / "summary.json").read_text())
+        steps, loop = s["steps"], s["time"]["loop"]
+    else:
+        base = out / "checkpoints"
+        step_dir = base / (base / "latest").read_text().strip()
+        state = json.loads((step_dir / "state.json").read_text())
+        parts = [np.load(f) for f in sorted(step_dir.glob("rank_*.npz"))]
+        gid = np.concatenate([p["simulation.gid"] for p in parts])
+        lattice = cfg.domain.lattice()
+        volume = (lattice.cell_volumes(gid) if cfg.numerics.volumes == "cell"
+                  else np.full(gid.size, lattice.particle_volume))
+        fields = {"position": np.asarray(lattice.lo) + lattice.indices(gid) * lattice.dx,
+                  "volume": volume,
+                  "removed_time": np.concatenate([p["effect.removal.removed_time"]
+                                                  for p in parts])}
+        steps = state["step"]
+        series = series[:steps]
+        s = {"particles": int(gid.size), "removed_volume_pct": float(
+            series[-1]["removed_volume_pct"]), "penetration_depth": float(
+            series[-1]["penetration_depth"]), "penetration_time": float("nan"),
+            "energy": {"relative_residual": float(series[-1]["relative_residual"])}}
+        loop = float("nan")
+    t = np.array([float(r["time"]) for r in series])
+    d = mean_depth(fields, t, cfg)
+    velocity, points = front_velocity(t, d, *window)
+    return {"model": model, "size": size, "dx_um": cfg.domain.dx * 1e6,
+            "h_over_dx": cfg.numerics.h_over_dx, "particles": s["particles"], "steps": steps,
+            "velocity_m_s": velocity, "fit_points": points, "fit_from_um": window[0] * 1e6,
+            "fit_to_um": window[1] * 1e6, "mean_depth_um": d[-1] * 1e6,
+            "removed_volume_pct": float(s["removed_volume_pct"]),
+            "depth_um": s["penetration_depth"] * 1e6,
+            "penetration_time_us": s["penetration_time"] * 1e6,
+            "relative_residual": s["energy"]["relative_residual"], "loop_s": loop,
+            **machine()}, [{"model": model, "size": size, "time_us": ti * 1e6,
+                            "mean_depth_um": di * 1e6,
+                            "axis_depth_um": float(r["penetration_depth"]) * 1e6}
+                           for ti, di, r in zip(t, d, series)]
+
+
 def front_velocity(times, depths, lo, hi):
     """``(slope, points)`` of the depth against time where it is within ``[lo, hi]``."""
     t, d = np.asarray(times), np.asarray(depths)
@@ -106,12 +161,23 @@ def main():
                         "(default: 20%% to 80%% of the smallest final depth of the runs)")
     parser.add_argument("--window-from", default="", help="a physics_convergence CSV: "
                         "fit each model over that file's depths (for a row added later)")
+    parser.add_argument("--from-run", default="", help="an output directory of a run made "
+                        "apart (with --models MODEL --sizes SIZE --window-from FILE): its row")
     args = parser.parse_args()
     windows = {}
     if args.window_from:
         import csv
         windows = {r["model"]: (float(r["fit_from_um"]) * 1e-6, float(r["fit_to_um"]) * 1e-6)
                    for r in csv.DictReader(open(args.window_from))}
+    if args.from_run:
+        row, depth = from_run(args.from_run, args.models, args.sizes, windows[args.models])
+        print({k: row[k] for k in FIELDS[:13]})
+        results = ROOT / "docs" / "results"
+        tag = f"_{args.tag}" if args.tag else ""
+        write_rows(results / f"physics_convergence{tag}.csv", FIELDS, [row])
+        write_rows(results / f"physics_depth{tag}.csv",
+                   ("model", "size", "time_us", "mean_depth_um", "axis_depth_um"), depth)
+        return
     comm = world()
     rows, depth_rows = [], []
     for model in args.models.split(","):
