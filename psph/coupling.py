@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from psph.csr import gather_rows
+from psph.csr import gather_rows, rows_with_marked_column
 from psph.schemes import CONSERVATIVE
 from psph.schemes.assemble import assemble_weights
 
@@ -116,20 +116,23 @@ def row_sets(active, surface) -> np.ndarray:
     return sets
 
 
-def couple(op, positions, volume, ptr, end, col, rows, w, kernel_id, pse_scale):
-    """Give the cross pairs of ``rows`` (row ``i`` in ``col[ptr[i]:end[i]]``, aligned with
-    ``w``) the pair scheme's weights, in place. A cross pair's weight is a function of the
-    pair alone, so it comes out the same bit for bit in whichever row list it is made."""
+def couple(op, positions, volume, ptr, end, col, rows, w, kernel_id, pse_scale, wptr=None):
+    """Give the cross pairs of ``rows`` (row ``i`` in ``col[ptr[i]:end[i]]``, its weights
+    in ``w`` from ``wptr[i]`` on; None: aligned with ``col``) the pair scheme's weights,
+    in place. A cross pair's weight is a function of the pair alone, so it comes out the
+    same bit for bit in whichever row list it is made."""
     if op.column_set is None or rows.size == 0:
         return
     crossing = rows[_has_cross(ptr, end, col, rows, op.column_set)]
     if crossing.size == 0:
         return
-    sub_ptr, sub_col = gather_rows(ptr, end, col, crossing, op.n_rows)
+    n = int(crossing.max()) + 1  # the sub-lists need not span every row
+    sub_ptr, sub_col = gather_rows(ptr, end, col, crossing, n)
     w_pair = np.zeros(sub_col.shape[0])
     assemble_weights(op.pair_scheme, positions, volume, sub_ptr, sub_col, crossing, op.h,
-                     kernel_id, pse_scale, w_pair, np.empty(op.n_rows), op.mirror)
-    _scatter_cross(sub_ptr, w_pair, ptr, col, crossing, op.column_set, w)
+                     kernel_id, pse_scale, w_pair, np.empty(n), op.mirror)
+    _scatter_cross(sub_ptr, w_pair, ptr, col, crossing, op.column_set, w,
+                   ptr if wptr is None else wptr)
 
 
 @njit(cache=True)
@@ -150,14 +153,14 @@ def _has_cross(ptr, end, col, rows, sets):
 
 
 @njit(cache=True)
-def _scatter_cross(sub_ptr, w_pair, ptr, col, rows, sets, w):
+def _scatter_cross(sub_ptr, w_pair, ptr, col, rows, sets, w, wptr):
     for n in range(rows.shape[0]):
         i = rows[n]
         s = sets[i]
         for k in range(sub_ptr[i + 1] - sub_ptr[i]):
             c = sets[col[ptr[i] + k]]
             if c >= 0 and c != s:
-                w[ptr[i] + k] = w_pair[sub_ptr[i] + k]
+                w[wptr[i] + k] = w_pair[sub_ptr[i] + k]
 
 
 def own_is_pair(op, row_set) -> bool:
@@ -188,9 +191,10 @@ def flipped_columns(op, halo, n_owned):
 def average(op, halo, volume, gid) -> np.ndarray:
     """Give every pair that touches a row rebuilt since the last call (``op.touched``:
     all rows after the assembly) the mean of its two rows' own conductances, in
-    ``op.val`` (from ``op.own``); the pairs with a ghost get the ghost's own conductance
-    from its owner, one message each way with each peer. Collective. Returns the owned
-    rows whose weights may have changed (they leave the template).
+    ``op.val`` (from ``op.own``, aligned with ``op.col``); the pairs with a ghost get the
+    ghost's own conductance from its owner, one message each way with each peer.
+    Collective. Returns the owned rows whose weights may have changed (they left the
+    template beforehand: the rows that can be written get storage first).
 
     Both rows of a pair compute ``G = (V_i w_ij + V_j w_ji) / 2`` from the same two
     products (an addition commutes), so ``G`` is the same bits on both sides and on
@@ -206,8 +210,11 @@ def average(op, halo, volume, gid) -> np.ndarray:
     if halo is not None:
         halo.update(touched)
     hit = np.zeros(n, dtype=np.bool_)  # owned rows whose slots this call wrote
-    _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, np.flatnonzero(op.touched),
-                   n, gid, hit)
+    if op.regular.any():  # the rows this call can write need storage of their own
+        op.materialise(np.flatnonzero(op.touched
+                                      | rows_with_marked_column(op.ptr, op.end, op.col, touched)))
+    _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, op.vptr,
+                   np.flatnonzero(op.touched), n, gid, hit)
     if halo is not None and halo.peers:
         sends = {}
         for p in halo.peers:
@@ -222,12 +229,10 @@ def average(op, halo, volume, gid) -> np.ndarray:
                              block.stop, touched, out)
             sends[p] = out[:used]
         for p, got in halo.swap(sends).items():
-            _incoming(op.ptr, op.end, op.col, op.own, volume, op.val, halo.send_index[p],
-                      halo.recv_slice[p].start, got, gid, hit)
+            _incoming(op.ptr, op.end, op.col, op.own, volume, op.val, op.vptr,
+                      halo.send_index[p], halo.recv_slice[p].start, got, gid, hit)
     op.touched[:] = False
-    changed = np.flatnonzero(hit)
-    op.regular[changed] = False
-    return changed
+    return np.flatnonzero(hit)
 
 
 @njit(cache=True)
@@ -248,25 +253,27 @@ def _slot_of(ptr, end, col, i, j, gid):
 
 
 @njit(cache=True)
-def _average_owned(ptr, end, col, own, volume, val, rows, n_owned, gid, hit):
+def _average_owned(ptr, end, col, own, volume, val, vptr, rows, n_owned, gid, hit):
     """The touched ``rows``: their slots restart from their own weights, and each pair
     with an owned row takes the mean conductance, written into both rows (a pair with
-    a ghost is finished by :func:`_incoming`)."""
+    a ghost is finished by :func:`_incoming`). ``own`` is aligned with ``col``, row
+    ``i``'s weights in ``val`` start at ``vptr[i]``."""
     for n in range(rows.shape[0]):
         i = rows[n]
         hit[i] = True
         for k in range(ptr[i], end[i]):
             j = col[k]
+            v = vptr[i] + k - ptr[i]
             if j >= n_owned:
-                val[k] = own[k]
+                val[v] = own[k]
                 continue
             m = _slot_of(ptr, end, col, j, i, gid)
             if m < 0:  # row j does not list i (it is not updated): i keeps its own weight
-                val[k] = own[k]
+                val[v] = own[k]
                 continue
             g = 0.5 * (volume[i] * own[k] + volume[j] * own[m])
-            val[k] = g / volume[i]
-            val[m] = g / volume[j]
+            val[v] = g / volume[i]
+            val[vptr[j] + m - ptr[j]] = g / volume[j]
             hit[j] = True
 
 
@@ -289,7 +296,7 @@ def _outgoing(ptr, end, col, own, volume, send, start, stop, touched, out):
 
 
 @njit(cache=True)
-def _incoming(ptr, end, col, own, volume, val, send, start, got, gid, hit):
+def _incoming(ptr, end, col, own, volume, val, vptr, send, start, got, gid, hit):
     """A peer's own conductances into the mean conductance of the pairs they close. The
     peer wrote ``(a, c, V_j w_jc)`` with ``a`` its row's position in its send list to
     us (so our ghost ``start + a``) and ``c`` its column's position in its block of our
@@ -298,5 +305,5 @@ def _incoming(ptr, end, col, own, volume, val, send, start, got, gid, hit):
         i = send[int(got[n, 1])]
         k = _slot_of(ptr, end, col, i, start + int(got[n, 0]), gid)
         if k >= 0:
-            val[k] = 0.5 * (volume[i] * own[k] + got[n, 2]) / volume[i]
+            val[vptr[i] + k - ptr[i]] = 0.5 * (volume[i] * own[k] + got[n, 2]) / volume[i]
             hit[i] = True

@@ -79,48 +79,81 @@ def scatter_rows(sub_ptr, sub_val, ptr, val, rows):
 
 
 @njit(cache=True)
-def gershgorin(ptr, end, val, rows):
+def gershgorin(ptr, end, vptr, val, regular, t, rows):
     bound = 0.0
     for n in range(rows.shape[0]):
         i = rows[n]
         s = 0.0
         a = 0.0
-        for k in range(ptr[i], end[i]):
-            s += val[k]
-            a += abs(val[k])
+        length = end[i] - ptr[i]
+        if regular[i]:
+            for m in range(length):
+                s += t[m]
+                a += abs(t[m])
+        else:
+            for m in range(vptr[i], vptr[i] + length):
+                s += val[m]
+                a += abs(val[m])
         bound = max(bound, abs(s) + a)
     return bound
 
 
 @njit(cache=True)
-def match_template(ptr, end, val, t, tolerance, regular):
+def match_rows(ptr, end, w, wptr, rows, t, tolerance, regular):
+    """Mark in ``regular`` those of ``rows`` whose weights (row ``i``'s from
+    ``w[wptr[i]]`` on) are as many as the template ``t``'s, each within ``tolerance``."""
     m = t.shape[0]
-    for i in range(ptr.shape[0] - 1):
+    for n in range(rows.shape[0]):
+        i = rows[n]
         if end[i] - ptr[i] != m:
             continue
-        k0 = ptr[i]
+        k0 = wptr[i]
         ok = True
         for k in range(m):
-            if not abs(val[k0 + k] - t[k]) <= tolerance:
+            if not abs(w[k0 + k] - t[k]) <= tolerance:
                 ok = False
                 break
         if ok:
             regular[i] = True
-            for k in range(m):
-                val[k0 + k] = t[k]
 
 
 @njit(cache=True)
-def product(ptr, end, col, val, regular, t, x, out, scale):
+def fill_rows(ptr, end, vptr, val, rows, t):
+    """The template's weights into the storage of ``rows``."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(end[i] - ptr[i]):
+            val[vptr[i] + k] = t[k]
+
+
+@njit(cache=True)
+def move_rows(ptr, end, vptr, val, rows, new_vptr, new_val):
+    """The weights of ``rows`` from ``val`` at ``vptr`` to ``new_val`` at ``new_vptr``."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        for k in range(end[i] - ptr[i]):
+            new_val[new_vptr[i] + k] = val[vptr[i] + k]
+
+
+@njit(cache=True)
+def slot_weights(ptr, end, vptr, val, regular, t, out):
+    """Every row's weights at its slots (``out`` aligned with the columns)."""
+    for i in range(end.shape[0]):
+        for k in range(end[i] - ptr[i]):
+            out[ptr[i] + k] = t[k] if regular[i] else val[vptr[i] + k]
+
+
+@njit(cache=True)
+def product(ptr, end, col, vptr, val, regular, t, x, out, scale):
     # Unsigned indices (col is viewed as uint32) spare every load a negative-index
     # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
     # sums break the add chain; their order depends only on the row's column order
     # (global-id order), so results stay independent of the rank count. A regular row
-    # reads its weights from the template t (in cache) instead of val: the same values
-    # (use_template made them equal) into the same partial sums, so the same bits. The two
-    # loops stay separate: one loop over a weight array chosen per row was 5 to 10%
-    # slower (203k FMFS with template rows: 12.6 against 11.6 ms on 1 rank, 6.65 against
-    # 6.32 ms on 2).
+    # reads its weights from the template t (in cache), the others from their storage in
+    # val (from vptr[i] on): the same values into the same partial sums as one array of
+    # weights per slot, so the same bits. The two loops stay separate: one loop over a
+    # weight array chosen per row was 5 to 10% slower (203k FMFS with template rows: 12.6
+    # against 11.6 ms on 1 rank, 6.65 against 6.32 ms on 2).
     one = np.uint64(1)
     two = np.uint64(2)
     three = np.uint64(3)
@@ -147,16 +180,19 @@ def product(ptr, end, col, val, regular, t, x, out, scale):
                 s0 += t[m] * (x[col[k]] - xi)
                 k += one
                 m += one
-        else:
+        elif k < stop:
+            v = np.uint64(vptr[i])
             while k + four <= stop:
-                s0 += val[k] * (x[col[k]] - xi)
-                s1 += val[k + one] * (x[col[k + one]] - xi)
-                s2 += val[k + two] * (x[col[k + two]] - xi)
-                s3 += val[k + three] * (x[col[k + three]] - xi)
+                s0 += val[v] * (x[col[k]] - xi)
+                s1 += val[v + one] * (x[col[k + one]] - xi)
+                s2 += val[v + two] * (x[col[k + two]] - xi)
+                s3 += val[v + three] * (x[col[k + three]] - xi)
                 k += four
+                v += four
             while k < stop:
-                s0 += val[k] * (x[col[k]] - xi)
+                s0 += val[v] * (x[col[k]] - xi)
                 k += one
+                v += one
         out[i] = scale * ((s0 + s1) + (s2 + s3))
 
 

@@ -19,7 +19,10 @@ material), to round-off. :meth:`LaplacianOperator.use_template` marks the rows t
 match one *template* row and gives them the template's weights exactly; the product
 then reads their weights from the template, which stays in cache, and streams only
 their column indices: 4 instead of 12 bytes a nonzero, which is what two ranks sharing
-this machine's memory bandwidth are short of. A rebuilt row leaves the template.
+this machine's memory bandwidth are short of. They store no weights of their own
+(``val`` holds the other rows', row ``i``'s from ``vptr[i]`` on), and the set-up's
+assembly skips the rows with the template's geometry (:mod:`psph.template_rows`). A
+rebuilt or re-coupled row leaves the template and gets storage (:meth:`materialise`).
 """
 
 from __future__ import annotations
@@ -28,33 +31,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from psph import checks, coupling
+from psph import checks, coupling, template_rows
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
-                      ghost_rows, match_template, product, row_slots, scatter_rows)
+                      ghost_rows, product, row_slots, scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.labels import neighbours_of
 from psph.schemes import CORRECTED, scheme_name
 from psph.schemes import pse
 from psph.schemes.assemble import assemble_weights
+from psph.template_rows import TEMPLATE_TOLERANCE, WeightStorage, share_template  # noqa: F401
 
 DEFAULT_COND_LIMIT = 1e8
 """Largest accepted 1-norm condition number of a correction matrix."""
-
-TEMPLATE_TOLERANCE = 1e-12
-"""A row joins the template when each weight is within this times the template's largest
-weight (lattice rows differ by ~2e-14 from the rounding of their positions)."""
 
 FALLBACK_SCHEME = "PSE"
 
 
 @dataclass
-class LaplacianOperator:
-    """Assembled weights over the owned rows of a rank (one scheme per row)."""
+class LaplacianOperator(WeightStorage):
+    """Assembled weights over the owned rows of a rank (one scheme per row); the storage
+    of the weights, the template's and the others', is :class:`WeightStorage`'s."""
 
     ptr: np.ndarray  # int64, n_rows + 1: first slot of each row
     end: np.ndarray  # int64, n_rows: one past the last used slot of each row
     col: np.ndarray
-    val: np.ndarray
+    val: np.ndarray  # the weights of the rows that are not template rows (from vptr)
     scheme: str
     kernel: str
     h: float
@@ -72,9 +73,13 @@ class LaplacianOperator:
     blend_fallback: np.ndarray | None = None  # bool per owned row: the blend's partner fell back
     coupling: str = "rows"  # "pairs", "average": pairs share one conductance (psph.coupling)
     column_set: np.ndarray | None = None  # int8 per local particle: 0 interior, 1 surface, -1
-    own: np.ndarray | None = None  # "average": the rows' own weights, aligned with val
+    own: np.ndarray | None = None  # "average": the rows' own weights, aligned with col
+    vptr: np.ndarray | None = None  # int64 per row: its weights' start in val; -1: template
 
     def __post_init__(self):
+        if self.vptr is None:  # val aligned with col
+            self.vptr = self.ptr[:-1].astype(np.int64, copy=True)
+        self.used = int(self.val.shape[0])  # val[used:] is free
         if self.template is None:
             self.template = np.zeros(0)
         if self.regular is None:
@@ -104,12 +109,9 @@ class LaplacianOperator:
         return np.flatnonzero(self.fallback)
 
     def entries(self):
-        """``(slots, rows)``: the used positions in ``col``/``val`` and their rows."""
+        """``(slots, rows)``: the used positions in ``col`` (and :meth:`weights`) and
+        their rows."""
         return concatenated_ranges(self.ptr[:-1], self.end)
-
-    def row(self, i: int):
-        """``(columns, weights)`` of row ``i``."""
-        return self.col[self.ptr[i] : self.end[i]], self.val[self.ptr[i] : self.end[i]]
 
     def matrix(self):
         """The operator as a scipy CSR matrix over the local rows and columns,
@@ -119,7 +121,7 @@ class LaplacianOperator:
 
         slots, rows = self.entries()
         n = self.n_rows
-        w = sp.csr_matrix((self.val[slots], (rows, self.col[slots].astype(np.int64))),
+        w = sp.csr_matrix((self.weights()[slots], (rows, self.col[slots].astype(np.int64))),
                           shape=(n, max(n, int(self.col[slots].max(initial=-1)) + 1)))
         diagonal = sp.diags(np.asarray(w.sum(axis=1)).ravel(), shape=w.shape)
         return (w - diagonal).tocsr()
@@ -129,28 +131,9 @@ class LaplacianOperator:
 
         ``field`` holds owned then ghost values (the ghosts must be current).
         """
-        product(self.ptr, self.end, self.col.view(np.uint32), self.val, self.regular,
-               self.template, field, out, scale)
+        product(self.ptr, self.end, self.col.view(np.uint32), self.vptr, self.val,
+                self.regular, self.template, field, out, scale)
         return out
-
-    def use_template(self, weights, tolerance=TEMPLATE_TOLERANCE) -> int:
-        """Make ``weights`` (one row's, in column order) the template; return the number
-        of local rows that join it.
-
-        A row joins when it has as many weights and each is within ``tolerance`` times
-        ``max |weights|`` of the template's in the same slot; its stored weights become
-        the template's, so every other use of ``val`` (bounds, rebuilt neighbours, the
-        eigenvalue analysis) sees exactly the operator that :meth:`apply` applies. For
-        results independent of the rank count, pass the same row's weights on every
-        rank (rows' weights are themselves rank-independent).
-        """
-        t = np.array(weights, dtype=np.float64, copy=True)  # never a view of self.val
-        self.regular = np.zeros(self.n_rows, dtype=np.bool_)
-        if t.size:
-            match_template(self.ptr, self.end, self.val, t,
-                            tolerance * float(np.max(np.abs(t))), self.regular)
-        self.template = t
-        return int(np.count_nonzero(self.regular))
 
     def stability_bound(self, rows=None) -> float:
         """Gershgorin bound on the spectral radius of the local rows (``>= |lambda|``).
@@ -162,7 +145,8 @@ class LaplacianOperator:
         """
         if rows is None:
             rows = np.arange(self.n_rows)
-        return float(gershgorin(self.ptr, self.end, self.val, np.asarray(rows, np.int64)))
+        return float(gershgorin(self.ptr, self.end, self.vptr, self.val, self.regular,
+                                self.template, np.asarray(rows, np.int64)))
 
     def rebuild_rows(self, rows, positions, volume, alive, surface):
         """Drop dead columns from ``rows`` and re-assemble them over the live ones.
@@ -176,7 +160,6 @@ class LaplacianOperator:
         if rows.size == 0:
             return
         self.surface[rows] = surface
-        self.regular[rows] = False
         if self.column_set is not None:
             sets = np.where(alive[rows], coupling.row_sets(None, surface), coupling.NO_ROW)
             if self.coupling == "pairs":  # the rows that the sheet re-couples
@@ -188,10 +171,11 @@ class LaplacianOperator:
         self.fallback[rows] = False
         self.blend_fallback[rows] = False
         compact_rows(self.ptr, self.end, self.col, live_rows, alive)
+        self.allocate(np.unique(rows[self.regular[rows]]))  # they leave the template
         sub_ptr, sub_col = gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
         w = np.zeros(sub_col.shape[0])
         self._assemble(positions, volume, sub_ptr, sub_col, live_rows, w)
-        scatter_rows(sub_ptr, w, self.ptr, self.val, live_rows)
+        scatter_rows(sub_ptr, w, self.vptr, self.val, live_rows)
         if self.own is not None:  # the mean conductances follow in coupling.average
             scatter_rows(sub_ptr, w, self.ptr, self.own, live_rows)
             self.touched[rows] = True
@@ -225,10 +209,11 @@ class LaplacianOperator:
         neighbour changed set (their own weights do not depend on the sets, so no row is
         re-assembled; :mod:`psph.coupling`)."""
         rows = np.asarray(rows, dtype=np.int64)
-        self.regular[rows] = False  # a template row keeps the template's weights in val
+        self.materialise(rows)  # a template row starts from the template's weights
         coupling.couple(self, positions, volume, self.ptr, self.end, self.col, rows,
                         self.val, kernel_id(self.kernel),
-                        pse.lattice_normalisation(self.h, self.dx, SUPPORT_FACTOR * self.h))
+                        pse.lattice_normalisation(self.h, self.dx, SUPPORT_FACTOR * self.h),
+                        wptr=self.vptr)
 
     def rows_listing(self, owned, ghosts) -> np.ndarray:
         """The owned rows whose lists hold one of the ``owned`` particles (neighbour lists
@@ -278,15 +263,6 @@ def _ghost_to_rows(op):
     return ptr, owners
 
 
-def share_template(op, row, comm) -> int:
-    """Make row ``row``'s weights the template of ``op`` on every rank (collective):
-    ``row`` is that row's local index on the one rank that owns it, None on the others.
-    Returns the global number of rows that join the template."""
-    mine = op.row(int(row))[1].copy() if row is not None else None
-    weights = next(w for w in comm.allgather(mine) if w is not None)
-    return comm.sum(op.use_template(weights))
-
-
 def conditioning(op, comm) -> dict:
     """The distribution over all ranks of the correction matrices' 1-norm condition
     numbers: ``min``, ``median``, ``max``, ``over_limit`` (above ``op.cond_limit``) and
@@ -321,6 +297,7 @@ def assemble_operator(
     coupling_rule="rows",
     column_set=None,
     consume=False,
+    template=None,
 ) -> LaplacianOperator:
     """Assemble ``scheme`` with ``kernel`` and smoothing length ``h`` into weights.
 
@@ -357,6 +334,13 @@ def assemble_operator(
     consume:
         The operator may take over ``neighbors``' arrays (the caller drops the list; at
         1.6M particles a copy is 0.26 GB a rank at the set-up's peak).
+    template:
+        ``(row, comm)``: the rows join the template of row ``row`` (its local index on
+        the rank that owns it, None on the others) as they are assembled, and those of
+        its geometry are not assembled (:func:`psph.template_rows.assemble`;
+        collective); None: every row is assembled and keeps its weights (a later
+        :meth:`LaplacianOperator.use_template` can match them). Not with
+        ``"average"``, whose template comes after the averaging.
     """
     scheme = scheme_name(scheme)
     kernel_id(kernel)  # an unknown kernel name raises here, before anything is allocated
@@ -379,16 +363,23 @@ def assemble_operator(
         column_set = coupling.row_sets(active_rows, surface_rows)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
+    if template is not None and coupling_rule == "average":
+        raise ValueError("the averaged conductances take the template after averaging")
     ptr, col = compact(neighbors.ptr, neighbors.col, active_rows, copy=not consume)
     op = LaplacianOperator(
-        ptr=ptr, end=ptr[1:].copy(), col=col, val=np.zeros(col.shape[0]), scheme=scheme,
+        ptr=ptr, end=ptr[1:].copy(), col=col,
+        val=np.zeros(col.shape[0] if template is None else 0), scheme=scheme,
         kernel=kernel, h=float(h), dx=float(dx), cond=np.full(n_rows, np.nan),
         fallback=np.zeros(n_rows, dtype=np.bool_), surface=np.array(surface_rows, dtype=np.bool_),
         surface_scheme=surface_scheme, cond_limit=float(cond_limit), mirror=mirror,
         blend=float(theta), blend_scheme=partner, coupling=coupling_rule,
         column_set=np.array(column_set, dtype=np.int8),
+        vptr=None if template is None else np.full(n_rows, -1, dtype=np.int64),
     )
-    op._assemble(positions, volume, ptr, col, rows, op.val)
+    if template is None:
+        op._assemble(positions, volume, ptr, col, rows, op.val)
+    else:
+        template_rows.assemble(op, positions, volume, rows, *template, TEMPLATE_TOLERANCE)
     if coupling_rule == "average":  # the set-up averages (coupling.average, collective)
         op.own = op.val.copy()
         op.touched[rows] = True

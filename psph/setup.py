@@ -12,7 +12,8 @@ discretisation.
    decided here (:func:`psph.schemes.stability.blend_for`) and passed in as data, and
    the rows' sets (interior, surface, fixed) over owned and ghost particles, which the
    energy-exact coupling of cross pairs reads (:mod:`psph.coupling`);
-5. share the template row, warn of growing modes a run leaves in place;
+5. share the template row (as the rows are assembled, or after the averaged
+   conductances), warn of growing modes a run leaves in place;
 6. find the stable step (:func:`psph.spectrum.stable_chi`), plan the steps so that the
    last lands on the end time, make the integrator.
 
@@ -138,17 +139,20 @@ def discretise(plan: Plan, comm, check=True):
     n = particles.n_owned
     owned_sets = row_sets(rows.active, np.zeros(n, np.bool_) if rows.surface is None
                           else rows.surface)
+    coupling = resolve(num.coupling, num)
+    early = rows.use_template and coupling != "average"  # the template as rows are made
     operator = assemble_operator(
         particles.positions, particles.volume, neighbors, num.scheme, num.kernel, h, dx,
         active_rows=rows.active, cond_limit=num.cond_limit, surface_rows=rows.surface,
         surface_scheme=plan.surface_scheme, mirror=plan.mirror, blend=blend,
-        coupling_rule=resolve(num.coupling, num),
+        coupling_rule=coupling,
         column_set=np.concatenate([owned_sets, halo.ghosts_of(owned_sets)]), consume=True,
+        template=(rows.template, comm) if early else None,
     )
     del neighbors
     if operator.own is not None:
         average(operator, halo, particles.volume, particles.gid)
-    if rows.use_template:
+    if rows.use_template and not early:
         share_template(operator, rows.template, comm)
     t_weights = time.perf_counter()
     warning = untreated_modes(num.scheme, num.kernel, num.h_over_dx, plan.cloud,

@@ -42,7 +42,7 @@ def test_every_pair_holds_the_mean_of_its_rows_own_conductances(scheme, walls):
         sim.step()
     op, volume = sim.operator, sim.particles.volume
     assert op.coupling == "average" and int(np.sum(case.label == 3)) > 30  # removed
-    rows, cols, g = pairs(op, volume, op.val)
+    rows, cols, g = pairs(op, volume, op.weights())
     _, _, own = pairs(op, volume, op.own)
     key = rows * op.n_rows + cols
     order = np.argsort(key)

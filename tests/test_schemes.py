@@ -80,7 +80,7 @@ def relative_errors(scheme, kernel, jitter, h_over_dx):
         if exact:
             rel = np.abs(lap - exact) / exact
         else:
-            terms = np.abs(op.val * (f[op.col] - np.repeat(f[: len(pos)], np.diff(op.ptr))))
+            terms = np.abs(op.weights() * (f[op.col] - np.repeat(f[: len(pos)], np.diff(op.ptr))))
             scale = np.add.reduceat(terms, op.ptr[:-1]) + 1e-300
             rel = np.abs(lap) / scale
         out[name] = rel[interior].max()

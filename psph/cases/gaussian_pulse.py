@@ -123,7 +123,7 @@ class PulseCase(Case):
             "Linf": comm.max(float(np.abs(error).max(initial=0.0))),
             "nnz": comm.sum(summary["nnz"]),
             "memory_operator": comm.sum(sum(a.nbytes for a in (
-                op.ptr, op.end, op.col, op.val, op.template))),
+                op.ptr, op.end, op.col, op.val, op.vptr, op.template))),
             "memory_neighbors": comm.sum(self.built.neighbor_bytes),
             "fallback": comm.sum(summary["fallback"]),
             "cond_max": comm.max(summary["cond_max"]),
