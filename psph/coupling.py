@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from psph.csr import gather_rows, rows_with_marked_column
+from psph.csr import rows_with_marked_column
 from psph.schemes import CONSERVATIVE
 from psph.schemes.assemble import assemble_weights
 
@@ -119,19 +119,26 @@ def row_sets(active, surface) -> np.ndarray:
 def couple(op, positions, volume, ptr, end, col, rows, w, kernel_id, pse_scale, wptr=None):
     """Give the cross pairs of ``rows`` (row ``i`` in ``col[ptr[i]:end[i]]``, its weights
     in ``w`` from ``wptr[i]`` on; None: aligned with ``col``) the pair scheme's weights,
-    in place. A cross pair's weight is a function of the pair alone, so it comes out the
-    same bit for bit in whichever row list it is made."""
+    in place. A cross pair's weight is a function of the pair alone (the pair scheme is
+    BSH or PSE), so it comes out the same bit for bit in whichever row list it is made,
+    and only the cross pairs are assembled."""
     if op.column_set is None or rows.size == 0:
         return
-    crossing = rows[_has_cross(ptr, end, col, rows, op.column_set)]
+    sets = op.column_set
+    crossing = rows[_has_cross(ptr, end, col, rows, sets)]
     if crossing.size == 0:
         return
     n = int(crossing.max()) + 1  # the sub-lists need not span every row
-    sub_ptr, sub_col = gather_rows(ptr, end, col, crossing, n)
+    lengths = np.zeros(n, dtype=np.int64)
+    lengths[crossing] = _cross_counts(ptr, end, col, crossing, sets)
+    sub_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(lengths, out=sub_ptr[1:])
+    sub_col = np.empty(int(sub_ptr[-1]), dtype=col.dtype)
+    _gather_cross(ptr, end, col, crossing, sets, sub_ptr, sub_col)
     w_pair = np.zeros(sub_col.shape[0])
     assemble_weights(op.pair_scheme, positions, volume, sub_ptr, sub_col, crossing, op.h,
                      kernel_id, pse_scale, w_pair, np.empty(n), op.mirror)
-    _scatter_cross(sub_ptr, w_pair, ptr, col, crossing, op.column_set, w,
+    _scatter_cross(sub_ptr, w_pair, ptr, end, col, crossing, sets, w,
                    ptr if wptr is None else wptr)
 
 
@@ -152,15 +159,44 @@ def _has_cross(ptr, end, col, rows, sets):
     return out
 
 
+@njit(cache=True, inline="always")
+def _crosses(sets, s, c):
+    return c >= 0 and c != s
+
+
 @njit(cache=True)
-def _scatter_cross(sub_ptr, w_pair, ptr, col, rows, sets, w, wptr):
+def _cross_counts(ptr, end, col, rows, sets):
+    out = np.zeros(rows.shape[0], dtype=np.int64)
     for n in range(rows.shape[0]):
         i = rows[n]
-        s = sets[i]
-        for k in range(sub_ptr[i + 1] - sub_ptr[i]):
-            c = sets[col[ptr[i] + k]]
-            if c >= 0 and c != s:
-                w[wptr[i] + k] = w_pair[sub_ptr[i] + k]
+        for k in range(ptr[i], end[i]):
+            out[n] += _crosses(sets, sets[i], sets[col[k]])
+    return out
+
+
+@njit(cache=True)
+def _gather_cross(ptr, end, col, rows, sets, sub_ptr, sub_col):
+    """The cross columns of ``rows``, in order, into ``sub_col`` (row ``i`` from
+    ``sub_ptr[i]``)."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        m = sub_ptr[i]
+        for k in range(ptr[i], end[i]):
+            if _crosses(sets, sets[i], sets[col[k]]):
+                sub_col[m] = col[k]
+                m += 1
+
+
+@njit(cache=True)
+def _scatter_cross(sub_ptr, w_pair, ptr, end, col, rows, sets, w, wptr):
+    """The cross pairs' weights (in :func:`_gather_cross`'s order) into the rows' slots."""
+    for n in range(rows.shape[0]):
+        i = rows[n]
+        m = sub_ptr[i]
+        for k in range(ptr[i], end[i]):
+            if _crosses(sets, sets[i], sets[col[k]]):
+                w[wptr[i] + k - ptr[i]] = w_pair[m]
+                m += 1
 
 
 def own_is_pair(op, row_set) -> bool:

@@ -48,36 +48,45 @@ def near_faces(pos, i, lo, hi, radius, near):
 
 
 @njit(cache=True, inline="always")
+def _axis_vector(pi, pj, lo, hi, near_lo, near_hi, which):
+    """Candidate ``which`` of one axis's component of ``x_i - S x_j``: 0 the direct one,
+    then the image in the low face if ``i`` is near it, then the one in the high face."""
+    if which == 0:
+        return pi - pj
+    if which == 1 and near_lo:
+        return (pi - lo) + (pj - lo)
+    return (pi - hi) + (pj - hi)
+
+
+@njit(cache=True, inline="always")
 def mirror_vectors(pos, i, j, lo, hi, near, r2max, out):
     """``x_i - S x_j`` for the mirror images ``S x_j`` of ``j`` in the box faces near ``i``.
 
     ``S`` runs over every combination of reflections in the near faces (one per axis
     at most; the identity is left out); only images closer than ``sqrt(r2max)`` are
     written to ``out`` (rows of 3). Returns their number. ``|x_i - S x_j|`` is symmetric
-    in ``i`` and ``j``; with ``j = i`` these are the images of ``i`` itself.
+    in ``i`` and ``j``; with ``j = i`` these are the images of ``i`` itself. (Scalars
+    only: a call is made for every neighbour of a row near a face, and two small arrays
+    a call took half its time.)
     """
-    d = np.empty((3, 3))
-    count = np.zeros(3, dtype=np.int64)
-    for a in range(3):
-        d[a, 0] = pos[i, a] - pos[j, a]
-        count[a] = 1
-        if near[a, 0]:
-            d[a, count[a]] = (pos[i, a] - lo[a]) + (pos[j, a] - lo[a])
-            count[a] += 1
-        if near[a, 1]:
-            d[a, count[a]] = (pos[i, a] - hi[a]) + (pos[j, a] - hi[a])
-            count[a] += 1
+    c0 = 1 + near[0, 0] + near[0, 1]
+    c1 = 1 + near[1, 0] + near[1, 1]
+    c2 = 1 + near[2, 0] + near[2, 1]
     n = 0
-    for p in range(count[0]):
-        for q in range(count[1]):
-            for s in range(count[2]):
+    for p in range(c0):
+        d0 = _axis_vector(pos[i, 0], pos[j, 0], lo[0], hi[0], near[0, 0], near[0, 1], p)
+        for q in range(c1):
+            d1 = _axis_vector(pos[i, 1], pos[j, 1], lo[1], hi[1], near[1, 0], near[1, 1], q)
+            for s in range(c2):
                 if p == 0 and q == 0 and s == 0:
                     continue
-                r2 = d[0, p] * d[0, p] + d[1, q] * d[1, q] + d[2, s] * d[2, s]
+                d2 = _axis_vector(pos[i, 2], pos[j, 2], lo[2], hi[2], near[2, 0], near[2, 1],
+                                  s)
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
                 if r2 < r2max:
-                    out[n, 0] = d[0, p]
-                    out[n, 1] = d[1, q]
-                    out[n, 2] = d[2, s]
+                    out[n, 0] = d0
+                    out[n, 1] = d1
+                    out[n, 2] = d2
                     n += 1
     return n
 
