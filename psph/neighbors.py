@@ -108,23 +108,25 @@ def build_lattice_neighbor_list(positions, n_rows, radius, gid, lattice) -> Neig
     offsets = offsets[np.argsort(offsets[:, 0] + nx * (offsets[:, 1] + ny * offsets[:, 2]))]
     offsets = np.ascontiguousarray(offsets)
     ptr = np.zeros(n_rows + 1, dtype=np.int64)
-    args = (positions, n_rows, radius, local, np.asarray(shape, np.int64), grid, offsets, ptr)
-    _scan_lattice(*args, np.empty(0, dtype=np.int32), False)
-    np.cumsum(ptr, out=ptr)
-    col = np.empty(ptr[-1], dtype=np.int32)
-    _scan_lattice(*args, col, True)
+    # one pass, into room for every candidate: the pages past the lists are never
+    # touched (so never resident), and the array shrinks in place to the lists
+    col = np.empty(n_rows * offsets.shape[0], dtype=np.int32)
+    _scan_lattice(positions, n_rows, radius, local, np.asarray(shape, np.int64), grid, offsets,
+                  ptr, col)
+    col.resize(int(ptr[-1]), refcheck=False)
     return NeighborList(ptr, col, float(radius))
 
 
 @njit(cache=True)
-def _scan_lattice(positions, n_rows, radius, local, shape, grid, offsets, ptr, col, fill):
-    """:func:`_scan`'s test on each row's lattice candidates (already in gid order)."""
+def _scan_lattice(positions, n_rows, radius, local, shape, grid, offsets, ptr, col):
+    """:func:`_scan`'s test on each row's lattice candidates (already in gid order), the
+    lists written one after the other into ``col``, their ends into ``ptr[1:]``."""
     r2max = (radius * (1.0 - PAIR_MARGIN)) ** 2
+    k = 0
     for i in range(n_rows):
         px = positions[i, 0]
         py = positions[i, 1]
         pz = positions[i, 2]
-        k = ptr[i] if fill else 0
         for o in range(offsets.shape[0]):
             a = local[i, 0] + offsets[o, 0]
             b = local[i, 1] + offsets[o, 1]
@@ -138,11 +140,9 @@ def _scan_lattice(positions, n_rows, radius, local, shape, grid, offsets, ptr, c
             dy = positions[j, 1] - py
             dz = positions[j, 2] - pz
             if dx * dx + dy * dy + dz * dz < r2max:
-                if fill:
-                    col[k] = j
+                col[k] = j
                 k += 1
-        if not fill:
-            ptr[i + 1] = k
+        ptr[i + 1] = k
 
 
 @njit(cache=True, inline="always")
