@@ -9,9 +9,15 @@ of its slab (owned and ghost) and the neighbours per particle:
 kernels compiled; the per-particle terms cover the lattice, the neighbour lists, the
 assembled weights and the set-up's scratch. ``run/memory_model.py`` measures the peaks
 that runs report (27k to 672k particles, h/dx from 1 to 1.5, 1 and 2 ranks; the
-figures are in ``docs/performance.md``) and fits the model: 0.16 GB, 864 B and 25.5 B.
-The coefficients here lie above every measured peak (by 1.02 to 1.48 times): the
-estimate is for refusing what cannot fit, so it errs on the large side.
+figures are in ``docs/performance.md``) and fits the model. With template rows (the
+sheet's default), which store no weights of their own and are never assembled into an
+array of every slot's weights (:mod:`psph.template_rows`), the fit is 0.20 GB, 259 B
+and 3.9 B; the coefficients here (:data:`PER_NEIGHBOUR`) lie above every measured
+peak (by 1.27 to 1.69 times). Without them (``numerics.template = false``, the
+averaged conductances, the Gaussian pulse) every slot keeps its weight and the
+assembly's scratch: :data:`PER_NEIGHBOUR_STORED`, fitted before the template rows
+gave up their weights (0.16 GB, 864 B and 25.5 B, measured peaks 1.02 to 1.48 times
+below). The estimate is for refusing what cannot fit, so it errs on the large side.
 
 :func:`refuse_if_too_large` compares the sum over the ranks of one node with the
 node's memory and refuses the scene, on every rank, before the set-up allocates; the
@@ -28,7 +34,11 @@ from psph.kernels import SUPPORT_FACTOR
 
 PROCESS_BASE = 0.25e9
 PER_PARTICLE = 400.0
-PER_NEIGHBOUR = 40.0
+PER_NEIGHBOUR = 8.0
+"""Bytes a neighbour with template rows: the 4 B column, the weights of the rows near
+faces and removed material, the assembly's chunks."""
+PER_NEIGHBOUR_STORED = 40.0
+"""Bytes a neighbour when every row stores its weights."""
 
 
 def neighbours(h_over_dx: float) -> float:
@@ -46,10 +56,23 @@ def slab_particles(lattice, ranks: int, axis: int, h_over_dx: float) -> int:
     return per_plane * min(planes, own + ghost_planes)
 
 
+def per_neighbour(numerics) -> float:
+    """:data:`PER_NEIGHBOUR` where the bulk rows are template rows (``numerics.template``
+    without the averaged conductances, whose rows all keep their own weights), else
+    :data:`PER_NEIGHBOUR_STORED`."""
+    from psph.coupling import resolve
+
+    template = getattr(numerics, "template", False)
+    if template and resolve(getattr(numerics, "coupling", "rows"), numerics) != "average":
+        return PER_NEIGHBOUR
+    return PER_NEIGHBOUR_STORED
+
+
 def estimate(lattice, numerics, ranks: int, axis: int) -> float:
     """Predicted peak resident memory of the busiest rank, in bytes."""
     n_local = slab_particles(lattice, ranks, axis, numerics.h_over_dx)
-    return PROCESS_BASE + n_local * (PER_PARTICLE + PER_NEIGHBOUR * neighbours(numerics.h_over_dx))
+    return PROCESS_BASE + n_local * (PER_PARTICLE
+                                     + per_neighbour(numerics) * neighbours(numerics.h_over_dx))
 
 
 def machine_memory() -> float:

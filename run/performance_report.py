@@ -157,7 +157,9 @@ def memory_section():
     out += [f"Before it allocates, the set-up estimates the peak memory of the busiest rank "
             f"(`psph/memory.py`): {memory.PROCESS_BASE / 1e9:.2f} GB a process, plus "
             f"{memory.PER_PARTICLE:.0f} B a particle and {memory.PER_NEIGHBOUR:.0f} B a "
-            "neighbour of each of its particles, owned and ghost; it refuses a scene whose ranks "
+            "neighbour of each of its particles, owned and ghost, where the bulk rows are "
+            f"template rows that store no weights ({memory.PER_NEIGHBOUR_STORED:.0f} B where "
+            "every row keeps its weights); it refuses a scene whose ranks "
             "on one node would need more than the node has (`parallel.check_memory = false` "
             f"skips it). Each row is a fresh three-step run, every rank's peak from the run "
             f"summary ({when(rows)}):", "",
@@ -202,10 +204,14 @@ def memory_profile_section():
     per = {r["array"]: r["bytes_per_particle"] for r in arrays if r["owner"] == "operator"}
     if "val" in per and "col" in per:
         share = (per["val"] + per["col"]) * particles / (peak * 1e9)
-        out += ["", f"The operator's weights (`val`, 8 B a neighbour) and columns (`col`, 4 B) "
-                f"are {share:.0%} of the peak. The weights are stored also for the rows that "
-                "the product reads from the template (the bulk): storing them only for the "
-                "other rows is the next step to 1.2 kB a particle."]
+        stored = per["val"] / (2.0 * per["col"])  # 8 B a weight against 4 B a column
+        out += ["", f"The operator's columns (`col`, 4 B a neighbour) and weights (`val`) are "
+                f"{share:.0%} of the peak. Only the rows that are not template rows store "
+                f"weights, 8 B a neighbour ({stored:.0%} of the slots, with the room the "
+                "assembly left); the template rows, the bulk, read theirs from the template "
+                "row, and the set-up assembles only the rows whose geometry differs from the "
+                "template row's, plus a sample of the others that must match it "
+                "(`psph/template_rows.py`)."]
     return out + [""]
 
 
@@ -236,8 +242,9 @@ def template_paragraph():
     rows = sorted(latest("bench_operator.csv", "cpu", "ranks"), key=lambda r: (r["cpu"], r["ranks"]))
     text = ("**Template rows** (`numerics.template`, on by default): the bulk rows all carry "
             "the centre row's weights, to 1e-12, and the product reads them from that one row, "
-            "which stays in cache, streaming 4 bytes a nonzero instead of 12. A rebuilt row "
-            "leaves the template; a test checks that the template changes no label and no "
+            "which stays in cache, streaming 4 bytes a nonzero instead of 12; they store no "
+            "weights of their own. A rebuilt or re-coupled row leaves the template (and gets "
+            "storage); a test checks that the template changes no label and no "
             "temperature by more than 1e-11 over a whole 27k run (`tests/test_sheet.py`). "
             "Whether it pays depends on the CPU: ")
     parts = [f"{r['template_speedup']:.2f} times as fast on {r['ranks']} rank(s) of the "
