@@ -81,16 +81,18 @@ class SheetCase(Case):
         self.ijk = np.ascontiguousarray(lattice.indices(particles.gid).astype(np.int32))
         self.label = self.workpiece.labels(self.ijk)
         radius = SUPPORT_FACTOR * num.h_over_dx * lattice.dx
+        cut = None  # the rows whose support a wall cuts, found once
         # one-sided walls: the rows of a scheme that grows there get the surface scheme
         self.one_sided_rows = np.zeros(n, dtype=np.bool_)
         if num.walls == "one_sided" and num.scheme in ONE_SIDED_SCHEMES:
-            self.one_sided_rows = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n],
-                                                           radius)
+            cut = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n], radius)
+            self.one_sided_rows = cut
         self.truncated = np.zeros(n, dtype=np.bool_)
         if self.workpiece.solid and num.truncated_rows == "surface_scheme":
             # a part's rows cut by its surface are treated as those cut by removal
-            self.truncated = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n],
-                                                      radius)
+            if cut is None:
+                cut = self.workpiece.one_sided(self.ijk[:n], particles.positions[:n], radius)
+            self.truncated = cut.copy()
         template, found = self.workpiece.template(self.ijk[:n], radius)
         return Rows(surface=self.surface_flags(np.arange(n)), template=template,
                     use_template=num.template and found)

@@ -9,6 +9,8 @@ sampled from its triangles (:mod:`psph.geometry.surface`).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from psph import labels
@@ -98,22 +100,15 @@ class Part:
         beam comes down -z), WALL otherwise; the rest INTERIOR."""
         nx, ny, nz = self.counts
         ijk = np.asarray(ijk, dtype=np.int64)
-        flat = self._index(ijk)
-        boundary = np.zeros(ijk.shape[0], dtype=np.bool_)
-        for axis in range(3):
-            for step in (-1, 1):
-                other = ijk[:, axis] + step
-                inside = (other >= 0) & (other < self.counts[axis])
-                moved = flat + step * (1, nx, nx * ny)[axis]
-                present = np.zeros(ijk.shape[0], dtype=np.bool_)
-                present[inside] = self.mask[moved[inside]]
-                boundary |= ~present
+        boundary = depth_layers(self.mask, nx, ny, nz, 1)[self._index(ijk)] == 1
         label = np.where(boundary, labels.WALL, labels.INTERIOR).astype(np.int8)
-        top = self.column_tops()
+        top = self.column_tops
         label[boundary & (ijk[:, 2] == top[ijk[:, 0] + nx * ijk[:, 1]])] = labels.SURFACE
         return label
 
+    @functools.cached_property
     def column_tops(self) -> np.ndarray:
+        """The highest node index ``iz`` of every lattice column (-1: an empty column)."""
         nx, ny, nz = self.counts
         m = self.mask.reshape(nz, ny * nx)
         return np.where(m.any(axis=0), nz - 1 - np.argmax(m[::-1], axis=0), -1).astype(np.int32)
@@ -175,7 +170,7 @@ class Part:
         nx, ny, _ = self.counts
         i = int(round((x - self.lattice.lo[0]) / self.lattice.dx))
         j = int(round((y - self.lattice.lo[1]) / self.lattice.dx))
-        if not (0 <= i < nx and 0 <= j < ny) or self.column_tops()[i + nx * j] < 0:
+        if not (0 <= i < nx and 0 <= j < ny) or self.column_tops[i + nx * j] < 0:
             return -1
         return i + nx * j
 
@@ -186,7 +181,7 @@ class Part:
         if c < 0:
             lo, hi = self.part.bounds()
             return float(hi[2]), float(hi[2] - lo[2])
-        top, bottom = self.column_tops()[c], self.column_bottoms()[c]
+        top, bottom = self.column_tops[c], self.column_bottoms()[c]
         dx = self.lattice.dx
         return self.lattice.lo[2] + top * dx, (top - bottom) * dx
 
