@@ -23,6 +23,8 @@ this machine's memory bandwidth are short of. They store no weights of their own
 (``val`` holds the other rows', row ``i``'s from ``vptr[i]`` on), and the set-up's
 assembly skips the rows with the template's geometry (:mod:`psph.template_rows`). A
 rebuilt or re-coupled row leaves the template and gets storage (:meth:`materialise`).
+The template rows whose neighbours lie at fixed index offsets (the box's bulk) do not
+even read their columns: they are swept along the local index (:mod:`psph.stencil_rows`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from psph import checks, coupling, template_rows
+from psph import checks, coupling, stencil_rows, template_rows
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
                       ghost_rows, product, row_slots, scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
@@ -89,6 +91,7 @@ class LaplacianOperator(WeightStorage):
         self.flipped = np.zeros(self.n_rows, dtype=np.bool_)  # rows whose set changed
         self.touched = np.zeros(self.n_rows, dtype=np.bool_)  # own weights changed ("average")
         self._ghost_rows = None
+        self._stencil = None  # psph.stencil_rows.Stencil, found on the first product
 
     @property
     def pair_scheme(self) -> str:
@@ -129,11 +132,22 @@ class LaplacianOperator(WeightStorage):
     def apply(self, field, out, scale=1.0):
         """``out[i] = scale * sum_j w_ij (field_j - field_i)`` for every owned row ``i``.
 
-        ``field`` holds owned then ghost values (the ghosts must be current).
+        ``field`` holds owned then ghost values (the ghosts must be current). The
+        stencil rows (:mod:`psph.stencil_rows`) are swept first, the others by their
+        columns.
         """
+        st = self.stencil
+        st.apply(self.template, field, out, scale)
         product(self.ptr, self.end, self.col.view(np.uint32), self.vptr, self.val,
-                self.regular, self.template, field, out, scale)
+                self.regular, self.template, field, out, scale, st.flags)
         return out
+
+    @property
+    def stencil(self) -> stencil_rows.Stencil:
+        """The stencil rows, found again after a new template."""
+        if self._stencil is None:
+            self._stencil = stencil_rows.Stencil(self)
+        return self._stencil
 
     def stability_bound(self, rows=None) -> float:
         """Gershgorin bound on the spectral radius of the local rows (``>= |lambda|``).

@@ -82,6 +82,8 @@ class WeightStorage:
         self.vptr[rows] = self.used + np.cumsum(lengths) - lengths
         self.used += total
         self.regular[rows] = False
+        if self._stencil is not None:  # their columns or weights are about to change
+            self._stencil.leave(rows)
 
     def materialise(self, rows):
         """The template rows among ``rows`` get storage holding the template's weights
@@ -121,6 +123,7 @@ class WeightStorage:
             match_rows(self.ptr, self.end, self.val, self.vptr, np.arange(self.n_rows), t,
                        tolerance * float(np.max(np.abs(t))), self.regular)
         self.template = t
+        self._stencil = None  # found again with the new template rows
         self.pack()
         return int(np.count_nonzero(self.regular))
 
@@ -177,6 +180,7 @@ def assemble(op, positions, volume, rows, row, comm, tolerance, sample=SAMPLE) -
         op.regular[rest] = False
         op.reserve(int(np.sum(op.end[rest] - op.ptr[rest])))
         _assemble_chunks(op, positions, volume, rest, t, buf)
+    op._stencil = None  # found with these template rows
     return int(np.count_nonzero(op.regular))
 
 

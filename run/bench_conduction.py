@@ -7,9 +7,11 @@ one operator product, what the run's ``conduction`` timer holds for Euler) is ti
 median over ``--repeats``, and so is a STREAM-like triad ``a = b + s c`` on every rank at
 once. The traffic the product needs at the least, per rank:
 
-- 4 bytes (the column) a nonzero of a template row, whose weights stay in cache, and 12
-  (column and weight) a nonzero of any other row;
-- 8 + 8 (row start and end), 1 (template flag), 8 (the result) a row;
+- nothing a nonzero of a stencil row (``psph.stencil_rows``: a template row swept at
+  fixed index offsets), 4 bytes (the column) a nonzero of another template row, whose
+  weights stay in cache, and 12 (column and weight) a nonzero of any other row;
+- 1 (stencil flag) and 8 (the result) a row; 8 + 8 (row start and end) and 1 (template
+  flag) more a row that is not a stencil row;
 - 8 a local particle (the field, read once);
 - the halo: 8 a ghost, sent and received.
 
@@ -37,17 +39,19 @@ from results_io import append_rows, machine
 
 CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_conduction.csv"
 FIELDS = ["date", "cpu", "scene", "ranks", "particles", "nnz", "template_nnz",
-          "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats"]
+          "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats", "stencil_nnz"]
 
 
 def traffic(op, particles, halo) -> int:
     """The least bytes one product and halo exchange of this rank move."""
     lengths = op.end - op.ptr[:-1]
-    template = int(lengths[op.regular].sum())
-    own = int(lengths.sum()) - template
+    swept = op.stencil.flags
+    template = int(lengths[op.regular & ~swept].sum())
+    own = int(lengths[~op.regular].sum())
     ghosts = particles.n_local - particles.n_owned
-    return 4 * template + 12 * own + 25 * op.n_rows + 8 * particles.n_local + 16 * ghosts, \
-        template
+    rows = 9 * op.n_rows + 17 * int(np.count_nonzero(~swept))
+    return (4 * template + 12 * own + rows + 8 * particles.n_local + 16 * ghosts,
+            int(lengths[op.regular].sum()), int(lengths[swept].sum()))
 
 
 def main():
@@ -72,20 +76,22 @@ def main():
     a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
     triad(a, b, c, 3.0)
     t_triad = timed(comm, lambda: triad(a, b, c, 3.0), 10)
-    mine, template = traffic(op, particles, halo)
+    mine, template, swept = traffic(op, particles, halo)
     per_rank = comm.allgather(mine)
     triad_gbs = comm.sum(24 * n) / t_triad / 1e9
     # every rank streams at once: the busiest rank's bytes at its share of the bandwidth
     bound = max(per_rank) / (triad_gbs * 1e9 / comm.size)
     row = {**machine(), "scene": args.scene, "ranks": comm.size,
            "particles": comm.sum(particles.n_owned), "nnz": comm.sum(op.nnz),
-           "template_nnz": comm.sum(template), "traffic_mb": round(sum(per_rank) / 1e6, 1),
+           "template_nnz": comm.sum(template),
+           "stencil_nnz": comm.sum(swept), "traffic_mb": round(sum(per_rank) / 1e6, 1),
            "conduction_ms": round(t_conduction * 1e3, 3), "triad_gbs": round(triad_gbs, 2),
            "bound_ms": round(bound * 1e3, 3), "ratio": round(t_conduction / bound, 3),
            "repeats": args.repeats}
     if comm.is_root:
         print(f"{args.scene}: {row['particles']:,} particles, {row['nnz']:,} nonzeros "
-              f"({row['template_nnz'] / row['nnz']:.0%} in template rows), {comm.size} rank(s)")
+              f"({row['template_nnz'] / row['nnz']:.0%} in template rows, "
+              f"{row['stencil_nnz'] / row['nnz']:.0%} swept), {comm.size} rank(s)")
         print(f"  conduction of one step: {row['conduction_ms']:.2f} ms (median of "
               f"{args.repeats}); least traffic {row['traffic_mb']:.0f} MB")
         print(f"  triad {triad_gbs:.2f} GB/s (all ranks at once): bound {row['bound_ms']:.2f} "

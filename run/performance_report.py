@@ -346,15 +346,18 @@ def conduction_section():
     if not rows:
         return out + missing("(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py)")
     out += [f"The conduction of one step (the halo exchange and one operator product, as the "
-            f"scene runs it: template rows, the pair coupling) against the least traffic it "
-            f"needs (4 bytes a template nonzero, 12 any other, 25 a row, 8 a local particle, "
-            f"16 a ghost) at the triad bandwidth of the same run, all ranks at once "
-            f"({when(rows)}). The bar (issue 13) is a ratio of at most 1.5 at 1.6M.", "",
-            "| scene | ranks | particles | nonzeros | in template rows | least traffic | "
-            "conduction | triad | bound | ratio |", "|---|---|---|---|---|---|---|---|---|---|"]
+            f"scene runs it: template rows, stencil rows, the pair coupling) against the least "
+            f"traffic it needs (nothing a nonzero of a stencil row, which is swept at fixed "
+            f"index offsets, 4 bytes a nonzero of another template row, 12 any other; 9 bytes a "
+            f"row and 17 more a row that is not a stencil row; 8 a local particle, 16 a ghost) "
+            f"at the triad bandwidth of the same run, all ranks at once ({when(rows)}). The bar "
+            f"(issue 13) is a ratio of at most 1.5 at 1.6M.", "",
+            "| scene | ranks | particles | nonzeros | in template rows | swept | least traffic | "
+            "conduction | triad | bound | ratio |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['scene']} | {r['ranks']} | {r['particles']:,} | {r['nnz']:,} | "
-                   f"{r['template_nnz'] / r['nnz']:.0%} | {r['traffic_mb']:.0f} MB | "
+                   f"{r['template_nnz'] / r['nnz']:.0%} | {r['stencil_nnz'] / r['nnz']:.0%} | "
+                   f"{r['traffic_mb']:.0f} MB | "
                    f"{r['conduction_ms']:.1f} ms | {r['triad_gbs']:.2f} GB/s | "
                    f"{r['bound_ms']:.1f} ms | {r['ratio']:.2f} |")
     return out + ["", "`(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py "

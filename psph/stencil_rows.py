@@ -1,0 +1,180 @@
+"""Template rows at fixed index offsets: a product that reads no column indices.
+
+On the box's lattice the local particles are stored in global-id order (x fastest), so
+a bulk row ``i`` lists its neighbours at ``i + off[m]``, the same offsets ``off`` for
+every such row, and carries the template's weights ``t``. Those *stencil rows* need
+neither their columns nor any per-row data: their product is a convolution along the
+local index,
+
+    ``out[i] = scale * sum_m t[m] (x[i + off[m]] - x[i])``,
+
+which :func:`sweep` vectorises across consecutive rows. Each row keeps the operation
+order of :func:`psph.csr.product` (four partial sums, slot ``m`` into sum ``m % 4``
+while four slots remain, the rest into the first, summed as ``(s0 + s1) + (s2 + s3)``),
+so a stencil row gives the same bits as the CSR product of its row: results stay
+independent of the rank count, and of which rows are stencil rows.
+
+:func:`sweep` runs over the whole index range ``[lo, hi)`` from the first stencil row
+to the last (every index in it reads only local values, by the offsets of those two
+rows), in strips of :data:`STRIP` rows; the CSR product then overwrites the rows that
+are not stencil rows. It is used only where there are :data:`MIN_ROWS` stencil rows or
+more, filling at least :data:`MIN_FILL` of that range (the box; a mesh part's masked
+lattice has no fixed offsets). A row that leaves the template
+(:meth:`psph.template_rows.WeightStorage.allocate`) leaves the stencil rows at once; a
+new template makes them be found again. The columns of the stencil rows stay stored:
+the neighbour queries of removal and labels read them.
+
+tests/test_stencil.py checks that the product is bit for bit the CSR product, before
+and after rows leave; ``run/bench_conduction.py`` times it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+STRIP = 512
+"""Rows a strip of :func:`sweep` holds partial sums for (4 x 512 doubles: 16 KB, in L1)."""
+
+MIN_FILL = 0.5
+"""Fewest stencil rows, as a fraction of the range they span, to use the sweep at all."""
+
+MIN_ROWS = 64
+"""Fewest stencil rows to use the sweep at all (a jittered cloud has one: the template's)."""
+
+
+class Stencil:
+    """The stencil rows of an operator: ``flags`` (bool per row), ``off`` (the offsets,
+    in slot order), the range ``[lo, hi)`` that :func:`sweep` covers (empty: none)."""
+
+    def __init__(self, op):
+        n = op.n_rows
+        self.flags = np.zeros(n, dtype=np.bool_)
+        self.off = np.zeros(0, dtype=np.int64)
+        self.lo = self.hi = 0
+        self.acc = np.zeros(4 * STRIP)
+        regular = np.flatnonzero(op.regular)
+        if regular.size == 0 or op.template.size == 0:
+            return
+        mid = int(regular[regular.size // 2])
+        off = op.col[op.ptr[mid]:op.end[mid]].astype(np.int64) - mid
+        find(op.ptr, op.end, op.col, op.regular, off, self.flags)
+        rows = np.flatnonzero(self.flags)
+        if rows.size >= MIN_ROWS and rows.size >= MIN_FILL * (rows[-1] + 1 - rows[0]):
+            self.off, self.lo, self.hi = off, int(rows[0]), int(rows[-1]) + 1
+        else:
+            self.flags[:] = False
+
+    @property
+    def rows(self) -> int:
+        """How many rows are stencil rows."""
+        return int(np.count_nonzero(self.flags))
+
+    def leave(self, rows):
+        """``rows`` are stencil rows no more (their weights or columns change)."""
+        self.flags[rows] = False
+
+    def apply(self, t, x, out, scale):
+        """The stencil part of the product (every row of ``[lo, hi)``, to be overwritten
+        where it is not a stencil row)."""
+        if self.hi > self.lo:
+            sweep(self.lo, self.hi, self.off, t, x, out, scale, self.acc)
+
+
+@njit(cache=True)
+def find(ptr, end, col, regular, off, flags):
+    """Flag the template rows whose columns are ``i + off`` (all of them, in order)."""
+    n = end.shape[0]
+    m = off.shape[0]
+    for i in range(n):
+        good = regular[i] and end[i] - ptr[i] == m
+        if good:
+            for k in range(m):
+                if np.int64(col[ptr[i] + k]) - i != off[k]:
+                    good = False
+                    break
+        flags[i] = good
+
+
+@njit(cache=True)
+def sweep(lo, hi, off, t, x, out, scale, acc):
+    """``out[i]`` for every ``i`` in ``[lo, hi)`` as a stencil row (see the module
+    docstring). The inner loops run along consecutive rows (vectorised); each takes
+    sixteen, eight or four slots at a time into the four partial sums, in slot order."""
+    n_slots = off.shape[0]
+    main = n_slots - n_slots % 4
+    main8 = main - main % 8
+    main16 = main - main % 16
+    width = acc.shape[0] // 4
+    one = np.uint64(1)
+    s0 = acc[0:width]
+    s1 = acc[width:2 * width]
+    s2 = acc[2 * width:3 * width]
+    s3 = acc[3 * width:4 * width]
+    for a in range(lo, hi, width):
+        uw = np.uint64(min(width, hi - a))
+        ua = np.uint64(a)
+        acc[:] = 0.0
+        for m in range(0, main16, 16):
+            t0, t1, t2, t3 = t[m], t[m + 1], t[m + 2], t[m + 3]
+            t4, t5, t6, t7 = t[m + 4], t[m + 5], t[m + 6], t[m + 7]
+            t8, t9, t10, t11 = t[m + 8], t[m + 9], t[m + 10], t[m + 11]
+            t12, t13, t14, t15 = t[m + 12], t[m + 13], t[m + 14], t[m + 15]
+            o0, o1, o2, o3 = (np.uint64(a + off[m]), np.uint64(a + off[m + 1]),
+                              np.uint64(a + off[m + 2]), np.uint64(a + off[m + 3]))
+            o4, o5, o6, o7 = (np.uint64(a + off[m + 4]), np.uint64(a + off[m + 5]),
+                              np.uint64(a + off[m + 6]), np.uint64(a + off[m + 7]))
+            o8, o9, o10, o11 = (np.uint64(a + off[m + 8]), np.uint64(a + off[m + 9]),
+                                np.uint64(a + off[m + 10]), np.uint64(a + off[m + 11]))
+            o12, o13, o14, o15 = (np.uint64(a + off[m + 12]), np.uint64(a + off[m + 13]),
+                                  np.uint64(a + off[m + 14]), np.uint64(a + off[m + 15]))
+            r = np.uint64(0)
+            while r < uw:
+                xi = x[ua + r]
+                s0[r] = ((((s0[r] + t0 * (x[o0 + r] - xi)) + t4 * (x[o4 + r] - xi))
+                          + t8 * (x[o8 + r] - xi)) + t12 * (x[o12 + r] - xi))
+                s1[r] = ((((s1[r] + t1 * (x[o1 + r] - xi)) + t5 * (x[o5 + r] - xi))
+                          + t9 * (x[o9 + r] - xi)) + t13 * (x[o13 + r] - xi))
+                s2[r] = ((((s2[r] + t2 * (x[o2 + r] - xi)) + t6 * (x[o6 + r] - xi))
+                          + t10 * (x[o10 + r] - xi)) + t14 * (x[o14 + r] - xi))
+                s3[r] = ((((s3[r] + t3 * (x[o3 + r] - xi)) + t7 * (x[o7 + r] - xi))
+                          + t11 * (x[o11 + r] - xi)) + t15 * (x[o15 + r] - xi))
+                r += one
+        for m in range(main16, main8, 8):
+            t0, t1, t2, t3 = t[m], t[m + 1], t[m + 2], t[m + 3]
+            t4, t5, t6, t7 = t[m + 4], t[m + 5], t[m + 6], t[m + 7]
+            o0, o1, o2, o3 = (np.uint64(a + off[m]), np.uint64(a + off[m + 1]),
+                              np.uint64(a + off[m + 2]), np.uint64(a + off[m + 3]))
+            o4, o5, o6, o7 = (np.uint64(a + off[m + 4]), np.uint64(a + off[m + 5]),
+                              np.uint64(a + off[m + 6]), np.uint64(a + off[m + 7]))
+            r = np.uint64(0)
+            while r < uw:
+                xi = x[ua + r]
+                s0[r] = (s0[r] + t0 * (x[o0 + r] - xi)) + t4 * (x[o4 + r] - xi)
+                s1[r] = (s1[r] + t1 * (x[o1 + r] - xi)) + t5 * (x[o5 + r] - xi)
+                s2[r] = (s2[r] + t2 * (x[o2 + r] - xi)) + t6 * (x[o6 + r] - xi)
+                s3[r] = (s3[r] + t3 * (x[o3 + r] - xi)) + t7 * (x[o7 + r] - xi)
+                r += one
+        for m in range(main8, main, 4):
+            t0, t1, t2, t3 = t[m], t[m + 1], t[m + 2], t[m + 3]
+            o0, o1, o2, o3 = (np.uint64(a + off[m]), np.uint64(a + off[m + 1]),
+                              np.uint64(a + off[m + 2]), np.uint64(a + off[m + 3]))
+            r = np.uint64(0)
+            while r < uw:
+                xi = x[ua + r]
+                s0[r] += t0 * (x[o0 + r] - xi)
+                s1[r] += t1 * (x[o1 + r] - xi)
+                s2[r] += t2 * (x[o2 + r] - xi)
+                s3[r] += t3 * (x[o3 + r] - xi)
+                r += one
+        for m in range(main, n_slots):
+            tm = t[m]
+            o = np.uint64(a + off[m])
+            r = np.uint64(0)
+            while r < uw:
+                s0[r] += tm * (x[o + r] - x[ua + r])
+                r += one
+        r = np.uint64(0)
+        while r < uw:
+            out[ua + r] = scale * ((s0[r] + s1[r]) + (s2[r] + s3[r]))
+            r += one
