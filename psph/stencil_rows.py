@@ -51,19 +51,34 @@ class Stencil:
         n = op.n_rows
         self.flags = np.zeros(n, dtype=np.bool_)
         self.off = np.zeros(0, dtype=np.int64)
-        self.lo = self.hi = 0
+        self.lo = self.hi = self.count = self.reach = 0
         self.acc = np.zeros(4 * STRIP)
         regular = np.flatnonzero(op.regular)
         if regular.size == 0 or op.template.size == 0:
             return
-        mid = int(regular[regular.size // 2])
-        off = op.col[op.ptr[mid]:op.end[mid]].astype(np.int64) - mid
-        find(op.ptr, op.end, op.col, op.regular, off, self.flags)
+        best = None  # the offsets of a bulk row: try three template rows, keep the best
+        for q in (2, 1, 3):
+            row = int(regular[(q * regular.size) // 4])
+            off = op.col[op.ptr[row]:op.end[row]].astype(np.int64) - row
+            flags = np.zeros(n, dtype=np.bool_)
+            find(op.ptr, op.end, op.col, op.regular, off, flags)
+            count = int(np.count_nonzero(flags))
+            if best is None or count > best[0]:
+                best = (count, off, flags)
+            if count >= 0.9 * regular.size:
+                break
+        self.count, self.off, self.flags = best
+        self._span()
+
+    def _span(self):
+        """The sweep's range from the flags, or none where too few rows are left in it."""
         rows = np.flatnonzero(self.flags)
         if rows.size >= MIN_ROWS and rows.size >= MIN_FILL * (rows[-1] + 1 - rows[0]):
-            self.off, self.lo, self.hi = off, int(rows[0]), int(rows[-1]) + 1
+            self.lo, self.hi = int(rows[0]), int(rows[-1]) + 1
+            self.reach = self.hi + int(self.off.max())  # the field's length it reads up to
         else:
             self.flags[:] = False
+            self.lo = self.hi = self.count = self.reach = 0
 
     @property
     def rows(self) -> int:
@@ -71,13 +86,23 @@ class Stencil:
         return int(np.count_nonzero(self.flags))
 
     def leave(self, rows):
-        """``rows`` are stencil rows no more (their weights or columns change)."""
+        """``rows`` are stencil rows no more (their weights or columns change); the range
+        shrinks, or the sweep stops, once too few are left in it."""
+        if self.count == 0:
+            return
+        self.count -= int(np.count_nonzero(self.flags[rows]))
         self.flags[rows] = False
+        if self.count < MIN_ROWS or self.count < MIN_FILL * (self.hi - self.lo):
+            self._span()
 
     def apply(self, t, x, out, scale):
         """The stencil part of the product (every row of ``[lo, hi)``, to be overwritten
         where it is not a stencil row)."""
         if self.hi > self.lo:
+            if x.shape[0] < self.reach or t.shape[0] != self.off.shape[0]:
+                raise ValueError(f"the sweep reads {self.reach} field values with "
+                                 f"{self.off.shape[0]} weights; got {x.shape[0]} and "
+                                 f"{t.shape[0]}")
             sweep(self.lo, self.hi, self.off, t, x, out, scale, self.acc)
 
 

@@ -82,8 +82,9 @@ class WeightStorage:
         self.vptr[rows] = self.used + np.cumsum(lengths) - lengths
         self.used += total
         self.regular[rows] = False
-        if self._stencil is not None:  # their columns or weights are about to change
-            self._stencil.leave(rows)
+        stencil = getattr(self, "_stencil", None)
+        if stencil is not None:  # their columns or weights are about to change
+            stencil.leave(rows)
 
     def materialise(self, rows):
         """The template rows among ``rows`` get storage holding the template's weights

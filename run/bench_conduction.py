@@ -17,7 +17,10 @@ once. The traffic the product needs at the least, per rank:
 
 The bound is that traffic over the triad bandwidth (24 bytes an element, STREAM's
 convention); the ratio ``time / bound`` is at least about 1 for a product limited by
-memory traffic.
+memory traffic. The sweep of the stencil rows and the CSR product of the other rows are
+also timed apart (``sweep_ms``, ``rows_ms``), and ``csr_bound_ms`` is the bound of the
+traffic that the same rows need without the sweep (every template row's columns read:
+the least traffic before the stencil rows).
 
     source run/env.sh
     mpirun -n 2 .venv/bin/python run/bench_conduction.py [--scene laser_1600k]
@@ -33,19 +36,22 @@ from pathlib import Path
 import numpy as np
 
 import psph
+from psph.csr import product
 from psph.parallel import world
 from bench_operator import timed, triad  # run/, this script's own folder
 from results_io import append_rows, machine
 
 CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_conduction.csv"
 FIELDS = ["date", "cpu", "scene", "ranks", "particles", "nnz", "template_nnz",
-          "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats", "stencil_nnz"]
+          "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats", "stencil_nnz",
+          "sweep_ms", "rows_ms", "csr_bound_ms"]
 
 
-def traffic(op, particles, halo) -> int:
-    """The least bytes one product and halo exchange of this rank move."""
+def traffic(op, particles, halo, swept=None) -> int:
+    """The least bytes one product and halo exchange of this rank move (``swept``: the
+    stencil rows, by default the operator's; none: every row by its columns)."""
     lengths = op.end - op.ptr[:-1]
-    swept = op.stencil.flags
+    swept = op.stencil.flags if swept is None else swept
     template = int(lengths[op.regular & ~swept].sum())
     own = int(lengths[~op.regular].sum())
     ghosts = particles.n_local - particles.n_owned
@@ -72,22 +78,30 @@ def main():
 
     conduction()
     t_conduction = timed(comm, conduction, args.repeats)
+    st = op.stencil
+    t_sweep = timed(comm, lambda: st.apply(op.template, field, out, sim.alpha), args.repeats)
+    t_rows = timed(comm, lambda: product(op.ptr, op.end, op.col.view(np.uint32), op.vptr, op.val,
+                                         op.regular, op.template, field, out, sim.alpha,
+                                         st.flags), args.repeats)
     n = int(args.triad_mib * 2**20 / 8)
     a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
     triad(a, b, c, 3.0)
     t_triad = timed(comm, lambda: triad(a, b, c, 3.0), 10)
     mine, template, swept = traffic(op, particles, halo)
     per_rank = comm.allgather(mine)
+    csr_per_rank = comm.allgather(traffic(op, particles, halo, np.zeros(op.n_rows, bool))[0])
     triad_gbs = comm.sum(24 * n) / t_triad / 1e9
     # every rank streams at once: the busiest rank's bytes at its share of the bandwidth
     bound = max(per_rank) / (triad_gbs * 1e9 / comm.size)
+    csr_bound = max(csr_per_rank) / (triad_gbs * 1e9 / comm.size)
     row = {**machine(), "scene": args.scene, "ranks": comm.size,
            "particles": comm.sum(particles.n_owned), "nnz": comm.sum(op.nnz),
            "template_nnz": comm.sum(template),
            "stencil_nnz": comm.sum(swept), "traffic_mb": round(sum(per_rank) / 1e6, 1),
            "conduction_ms": round(t_conduction * 1e3, 3), "triad_gbs": round(triad_gbs, 2),
            "bound_ms": round(bound * 1e3, 3), "ratio": round(t_conduction / bound, 3),
-           "repeats": args.repeats}
+           "repeats": args.repeats, "sweep_ms": round(t_sweep * 1e3, 3),
+           "rows_ms": round(t_rows * 1e3, 3), "csr_bound_ms": round(csr_bound * 1e3, 3)}
     if comm.is_root:
         print(f"{args.scene}: {row['particles']:,} particles, {row['nnz']:,} nonzeros "
               f"({row['template_nnz'] / row['nnz']:.0%} in template rows, "
@@ -96,6 +110,9 @@ def main():
               f"{args.repeats}); least traffic {row['traffic_mb']:.0f} MB")
         print(f"  triad {triad_gbs:.2f} GB/s (all ranks at once): bound {row['bound_ms']:.2f} "
               f"ms; ratio {row['ratio']:.2f} (bar: at most 1.5)")
+        print(f"  sweep of the stencil rows {row['sweep_ms']:.2f} ms, the other rows "
+              f"{row['rows_ms']:.2f} ms; without the sweep the bound would be "
+              f"{row['csr_bound_ms']:.2f} ms")
         append_rows(CSV, FIELDS, [row])
 
 

@@ -9,7 +9,8 @@ Bytes moved per application (the model behind "effective GB/s"): 8 (value) + 4 (
 per nonzero, 8 per row pointer, 8 per row written, and the field read once, 8 per local
 particle. The triad counts 24 bytes per element (STREAM's convention). The product is
 then timed again with template rows (``LaplacianOperator.use_template``, as the laser
-case runs it), where a bulk row streams only its column indices.
+case runs it), where a bulk row streams only its column indices, or, a stencil row
+(``psph.stencil_rows``: at fixed index offsets), is swept without them.
 
     source run/env.sh
     .venv/bin/python run/bench_operator.py            # 1 rank

@@ -242,7 +242,9 @@ def template_paragraph():
     rows = sorted(latest("bench_operator.csv", "cpu", "ranks"), key=lambda r: (r["cpu"], r["ranks"]))
     text = ("**Template rows** (`numerics.template`, on by default): the bulk rows all carry "
             "the centre row's weights, to 1e-12, and the product reads them from that one row, "
-            "which stays in cache, streaming 4 bytes a nonzero instead of 12; they store no "
+            "which stays in cache, streaming 4 bytes a nonzero instead of 12; on the box's "
+            "lattice most of them are stencil rows, swept along the local index at fixed "
+            "offsets without even their columns (`psph/stencil_rows.py`). They store no "
             "weights of their own. A rebuilt or re-coupled row leaves the template (and gets "
             "storage); a test checks that the template changes no label and no "
             "temperature by more than 1e-11 over a whole 27k run (`tests/test_sheet.py`). "
@@ -360,6 +362,18 @@ def conduction_section():
                    f"{r['traffic_mb']:.0f} MB | "
                    f"{r['conduction_ms']:.1f} ms | {r['triad_gbs']:.2f} GB/s | "
                    f"{r['bound_ms']:.1f} ms | {r['ratio']:.2f} |")
+    big = [r for r in rows if r["scene"] == "laser_1600k" and r.get("sweep_ms") not in (None, "")]
+    if big:
+        r = big[-1]
+        out += ["", f"At 1.6M the sweep of the stencil rows (`psph/stencil_rows.py`) takes "
+                f"{r['sweep_ms']:.1f} ms of it and moves almost nothing: it is bound by its "
+                f"arithmetic (three operations a nonzero, vectorised across rows), not by memory. "
+                f"The other rows, by their columns, take {r['rows_ms']:.1f} ms. So the ratio to "
+                f"the least traffic is far above the bar, though the conduction is faster than "
+                f"ever: without the sweep, the least traffic of the same rows (every template "
+                f"row's columns read, as before the stencil rows) allows {r['csr_bound_ms']:.1f} "
+                f"ms at this bandwidth, and the conduction takes "
+                f"{r['conduction_ms'] / r['csr_bound_ms']:.2f} times that."]
     return out + ["", "`(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py "
                   "--scene laser_1600k)`", ""]
 

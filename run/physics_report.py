@@ -186,46 +186,66 @@ def power_fit(dxs, values):
 
 
 def ladder(rows, extra, model):
-    """The model's runs at h = 1.5 dx (27k, 203k, 672k, and 1.6M from ``--tag h15``), and
-    its 1.6M run at the seed's h = 1.25 dx (None if absent)."""
+    """The model's runs at h = 1.5 dx (27k, 203k, 672k, and 1.6M from ``--tag h15``, and
+    12.5M from ``--tag 12500k`` where it was run), coarsest first, and its 1.6M run at the
+    seed's h = 1.25 dx (None if absent)."""
     mine = {r["size"]: r for r in rows if r["model"] == model}
     seq = [mine[s] for s in SIZES[:3] if s in mine]
     seq += [r for r in extra if r["model"] == model]
-    return seq, mine.get("1600k")
+    return sorted(seq, key=lambda r: -r["dx_um"]), mine.get("1600k")
+
+
+def size_name(size) -> str:
+    """A run's size as the text says it (``1600k_h1.5`` is the 1.6M run at h = 1.5 dx)."""
+    return {"1600k": "1.6M", "1600k_h1.5": "1.6M", "12500k": "12.5M"}.get(size, size)
+
+
+def halving_orders(dxs, values):
+    """``(dx, order)`` of every three resolutions whose dx halve: ``log2(d12 / d23)``
+    (None where the differences change sign), by the finest dx of the three."""
+    out = []
+    for a, b, c in ((a, b, c) for a in range(len(dxs)) for b in range(len(dxs))
+                    for c in range(len(dxs))):
+        if math.isclose(dxs[b], dxs[a] / 2) and math.isclose(dxs[c], dxs[b] / 2):
+            d12, d23 = values[b] - values[a], values[c] - values[b]
+            out.append((dxs[c], math.log(d12 / d23) / math.log(2.0) if d12 * d23 > 0
+                        else None))
+    return out
 
 
 def convergence_section():
     path = RESULTS / "physics_convergence.csv"
     out = ["## 3. Convergence of the drilling result", "",
            "The seed's case at its four resolutions (`run/physics_study.py`), all at "
-           "h = 1.5 dx (the 1.6M runs once more at the seed's h = 1.25 dx, as `laser_1600k`: "
-           "the last row of each table, outside the sequence). The front velocity is the "
+           "h = 1.5 dx, and for vaporisation a fifth, 12.5M particles at dx = 0.625 um "
+           "(`drilling_12500k`, run apart and read with `--from-run`; issue 13) (the 1.6M "
+           "runs once more at the seed's h = 1.25 dx, as `laser_1600k`: the last row of each "
+           "table, outside the sequence). The front velocity is the "
            "slope of the mean removed depth within 12.5 um of the axis against time, fitted "
            "over 20% to 80% of the smallest final depth of the model's runs (the same "
            "depths at every resolution; it moves by a particle's volume over tens of "
            "columns, not by a whole dx). Orders of the front velocity: **ratio 2**, the "
            "three-grid order `log2(d12 / d23)` of dx = 5, 2.5 and 1.25 um (27k, 203k, "
-           "1.6M); **successive**, that of each three successive resolutions (unequal "
+           "1.6M), and of 2.5, 1.25 and 0.625 um where 12.5M was run; **successive**, that of each three successive resolutions (unequal "
            "ratios; a dash where the differences change sign or shrink more slowly than any "
            "positive power of dx allows); **fit**, the least-squares `v = v_inf + C dx^p` "
-           "over the four. The change is relative to the finer run. The loop column is "
+           "over them all. The change is relative to the finer run. The loop column is "
            "each run's own time on a shared machine (runs beside it slow it down); what "
            "each model costs, side by side, is in the cost section.", ""]
     if not path.exists():
         return out
     rows = read_csv(path)
-    extra_path = RESULTS / "physics_convergence_h15.csv"
-    extra = read_csv(extra_path) if extra_path.exists() else []
+    extra = [r for tag in ("h15", "12500k") if (RESULTS / f"physics_convergence_{tag}.csv").exists()
+             for r in read_csv(RESULTS / f"physics_convergence_{tag}.csv")]
     models = list(dict.fromkeys(r["model"] for r in rows))
     for model in models:
         seq, seed_h = ladder(rows, extra, model)
         dxs = [r["dx_um"] for r in seq]
         v = [r["velocity_m_s"] for r in seq]
         vol = [r["removed_volume_pct"] for r in seq]
-        complete = len(seq) == 4 and None not in v
+        complete = len(seq) >= 4 and None not in v
         succ = observed_orders(dxs, v) if complete else []
-        ratio2 = (math.log((v[1] - v[0]) / (v[3] - v[1])) / math.log(2.0)
-                  if complete and (v[1] - v[0]) * (v[3] - v[1]) > 0 else None)
+        ratio2 = halving_orders(dxs, v) if complete else []
         p, v_inf = power_fit(dxs, v) if complete else (None, None)
         out += [f"### {model}", "",
                 "| particles | dx (um) | h/dx | front velocity (m/s) | change | order "
@@ -245,15 +265,20 @@ def convergence_section():
                        f"{r['loop_s']:.1f} |")
         out.append("")
         if complete:
-            shrink = all(abs(v[k + 1] - v[k]) < abs(v[k] - v[k - 1]) for k in (1, 2))
-            out += [f"Front velocity: order {fmt(ratio2, '.2f')} (ratio 2), least-squares "
+            n = len(v)
+            fine = next((r for r in seq if math.isclose(r["dx_um"], 1.25)), seq[-1])
+            shrink = all(abs(v[k + 1] - v[k]) < abs(v[k] - v[k - 1]) for k in range(1, n - 1))
+            orders = ", ".join(f"{fmt(o, '.2f')} to dx = {d:g} um" for d, o in ratio2)
+            out += [f"Front velocity: order {orders} (ratio 2), least-squares "
                     f"order {p:.2f} with `v_inf` = {v_inf:.4f} m/s; successive differences "
-                    + ", ".join(f"{v[k + 1] - v[k]:+.4f}" for k in range(3))
-                    + f" m/s ({'shrinking' if shrink else 'not shrinking'}); 672k against "
-                    f"1.6M: {abs(v[3] - v[2]) / v[3]:.1%} in the front velocity, "
-                    f"{abs(vol[3] - vol[2]) / vol[3]:.1%} in the removed volume."
+                    + ", ".join(f"{v[k + 1] - v[k]:+.4f}" for k in range(n - 1))
+                    + f" m/s ({'shrinking' if shrink else 'not shrinking'}); "
+                    f"{size_name(seq[-2]['size'])} against {size_name(seq[-1]['size'])}: "
+                    f"{abs(v[-1] - v[-2]) / v[-1]:.1%} in the front velocity, "
+                    f"{abs(vol[-1] - vol[-2]) / vol[-1]:.1%} in the removed volume."
                     + (f" At 1.6M, h = 1.25 dx against 1.5 dx: "
-                       f"{(seed_h['velocity_m_s'] - v[3]) / v[3]:+.1%} in the front velocity."
+                       f"{(seed_h['velocity_m_s'] - fine['velocity_m_s']) / fine['velocity_m_s']:+.1%}"
+                       f" in the front velocity."
                        if seed_h else ""), ""]
     seed = SEED[("27k", "wendland_quintic")]["FMFS"][0][2], SEED[("203k", "wendland_quintic")][
         "FMFS"][0][2]
@@ -276,13 +301,15 @@ def depth_figure():
 
     rows = read_csv(path)
     models = list(dict.fromkeys(r["model"] for r in rows))
+    finest = RESULTS / "physics_depth_12500k.csv"  # the 12.5M run, made apart
+    rows += read_csv(finest) if finest.exists() else []
     fig, axes = plt.subplots(1, len(models), figsize=(4 * len(models), 3.6), sharey=True)
     for ax, model in zip(axes if len(models) > 1 else [axes], models):
-        for size in SIZES:
+        for size in SIZES + ("12500k",):
             mine = [r for r in rows if r["model"] == model and r["size"] == size]
             if mine:
                 ax.plot([r["time_us"] for r in mine], [r["mean_depth_um"] for r in mine],
-                        label=size)
+                        label=size_name(size))
         ax.set_title(model)
         ax.set_xlabel("time (us)")
         ax.grid(alpha=0.3)

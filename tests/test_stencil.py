@@ -5,6 +5,7 @@ product sweeps its stencil rows, then it gives bit for bit the CSR product of ev
 template, and after a new template; on a jittered cloud no row is a stencil row."""
 
 import numpy as np
+import pytest
 
 from psph import stencil_rows
 from psph.csr import product
@@ -63,3 +64,44 @@ def test_a_jittered_cloud_has_no_stencil_rows():
     assert op.stencil.rows == 0 and op.stencil.hi == op.stencil.lo
     f = field(pos)
     assert op.apply(f, np.zeros(op.n_rows)).tobytes() == csr_only(op, f).tobytes()
+
+
+@pytest.mark.parametrize("n_slots", [1, 3, 4, 7, 8, 12, 16, 20, 27, 32, 39])
+def test_the_sweep_is_the_csr_product_for_any_number_of_slots(n_slots):
+    """Every branch of the sweep (sixteen, eight, four slots at a time, the rest) against
+    the CSR product of rows listing ``i + off``, offsets in any order, values spread over
+    seven decades (so that a changed order of the additions would show)."""
+    rng = np.random.default_rng(n_slots)
+    span = 50
+    off = rng.permutation(rng.choice(np.arange(-span, span + 1), n_slots, replace=False))
+    n = stencil_rows.STRIP + 300 + 2 * span
+    lo, hi = span, n - span
+    x = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 4, n)
+    t = rng.standard_normal(n_slots)
+    lengths = np.where((np.arange(n) >= lo) & (np.arange(n) < hi), n_slots, 0)
+    ptr = np.concatenate([[0], np.cumsum(lengths)])
+    col = np.concatenate([i + off for i in range(lo, hi)]).astype(np.uint32)
+    want = np.full(n, np.nan)
+    product(ptr, ptr[1:].copy(), col, np.full(n, -1), np.zeros(0), lengths > 0, t, x, want,
+            0.7, np.zeros(n, dtype=np.bool_))
+    got = np.full(n, np.nan)
+    stencil_rows.sweep(lo, hi, off.astype(np.int64), t, x, got, 0.7,
+                       np.zeros(4 * stencil_rows.STRIP))
+    assert got[lo:hi].tobytes() == want[lo:hi].tobytes()
+    assert np.isnan(got[:lo]).all() and np.isnan(got[hi:]).all()  # nothing outside
+
+
+def test_the_sweep_shrinks_and_stops_as_rows_leave():
+    op, pos, vol, centre, surface = sheet_operator(True, n=(23, 21, 25))
+    st = op.stencil
+    rows = np.flatnonzero(st.flags)
+    op.materialise(rows[: rows.size // 2])  # the first half leave: the range shrinks
+    assert st.count == st.rows == rows.size - rows.size // 2 and st.lo == rows[rows.size // 2]
+    op.materialise(np.flatnonzero(st.flags)[stencil_rows.MIN_ROWS - 1:])  # too few: none
+    assert st.rows == 0 and st.hi == st.lo
+    f = field(pos)
+    assert op.apply(f, np.zeros(op.n_rows)).tobytes() == csr_only(op, f).tobytes()
+    op.use_template(op.template.copy())  # they join again: the stencil rows are found again
+    assert op.stencil.rows == rows.size
+    with pytest.raises(ValueError, match="field values"):  # a field too short to sweep
+        op.apply(f[: op.stencil.reach - 1], np.zeros(op.n_rows))
