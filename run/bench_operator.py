@@ -68,7 +68,8 @@ def setup(lattice, comm, args, h, dx):
                                     particles.gid)
     t1 = time.perf_counter()
     op = assemble_operator(particles.positions, particles.volume, neighbors, args.scheme,
-                           args.kernel, h, dx)
+                           args.kernel, h, dx,  # every row, the ghosts' too, is interior
+                           column_set=np.zeros(particles.n_local, dtype=np.int8))
     t2 = time.perf_counter()
     return particles, halo, op, comm.max(t1 - t0), comm.max(t2 - t1)
 

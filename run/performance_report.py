@@ -369,8 +369,8 @@ def conduction_section():
                 f"{r['sweep_ms']:.1f} ms of it and moves almost nothing: it is bound by its "
                 f"arithmetic (three operations a nonzero, vectorised across rows), not by memory. "
                 f"The other rows, by their columns, take {r['rows_ms']:.1f} ms. So the ratio to "
-                f"the least traffic is far above the bar, though the conduction is faster than "
-                f"ever: without the sweep, the least traffic of the same rows (every template "
+                f"the least traffic is above the bar (not met), while the conduction itself got "
+                f"faster (the CSV keeps the earlier rows): without the sweep, the least traffic of the same rows (every template "
                 f"row's columns read, as before the stencil rows) allows {r['csr_bound_ms']:.1f} "
                 f"ms at this bandwidth, and the conduction takes "
                 f"{r['conduction_ms'] / r['csr_bound_ms']:.2f} times that."]
@@ -379,18 +379,24 @@ def conduction_section():
 
 
 def scale_section():
-    rows = latest("scale_runs.csv", "scene", "ranks")
+    rows = latest("scale_runs.csv", "scene", "ranks", "steps")
     out = ["## The largest runs (`run/record_run.py`)", ""]
     if not rows:
         return out + missing("run/record_run.py OUT_DIR --scene NAME")
     out += [f"Whole runs on this machine, from their run summaries ({when(rows)}): the peak "
             "is every rank's peak resident set (Python processes included) summed; the step "
-            "time is the loop over the steps.", "",
-            "| scene | ranks | particles | steps | set-up | time a step | conduction a step | "
-            "peak (per rank) | bytes a particle |", "|---|---|---|---|---|---|---|---|---|"]
+            "time is the loop over the steps (of the last job, for a run continued with "
+            "`--restart`), and the median step the median of the steps' own wall times, "
+            "which a pause or a loaded machine moves less.", "",
+            "| scene | ranks | particles | steps | set-up | time a step | median step | "
+            "conduction a step | peak (per rank) | bytes a particle |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        median = r.get("step_median_s")
         out.append(f"| {r['scene']} | {r['ranks']} | {r['particles']:,} | {r['steps']} | "
-                   f"{r['setup_s']:.1f} s | {r['step_s']:.3f} s | {r['conduction_step_s']:.3f} s "
+                   f"{r['setup_s']:.1f} s | {r['step_s']:.3f} s | "
+                   f"{f'{median:.3f} s' if isinstance(median, float) else '-'} | "
+                   f"{r['conduction_step_s']:.3f} s "
                    f"| {r['peak_gb']:.2f} GB ({r['peak_gb_per_rank']:.2f}) | "
                    f"{r['bytes_per_particle']:,} |")
     return out + ["", "The commands are in `run/record_run.py`'s docstring.", ""]

@@ -102,7 +102,7 @@ def from_run(out_dir, model, size, window):
     if (out / "fields.npz").exists() and (out / "summary.json").exists():
         fields = dict(np.load(out / "fields.npz"))
         s = json.loads((out / "summary.json").read_text())
-        steps, loop = s["steps"], s["time"]["loop"]
+        steps = s["steps"]
     else:
         base = out / "checkpoints"
         step_dir = base / (base / "latest").read_text().strip()
@@ -122,8 +122,9 @@ def from_run(out_dir, model, size, window):
             series[-1]["removed_volume_pct"]), "penetration_depth": float(
             series[-1]["penetration_depth"]), "penetration_time": float("nan"),
             "energy": {"relative_residual": float(series[-1]["relative_residual"])}}
-        loop = float("nan")
     t = np.array([float(r["time"]) for r in series])
+    wall = np.array([float(r["wall_time"]) for r in series])  # from 0 again at a restart
+    loop = float(wall[np.flatnonzero(np.diff(wall) < 0)].sum() + wall[-1])  # every job's
     d = mean_depth(fields, t, cfg)
     velocity, points = front_velocity(t, d, *window)
     return {"model": model, "size": size, "dx_um": cfg.domain.dx * 1e6,

@@ -5,8 +5,16 @@ summary: every rank's peak resident set, Python processes included, and their su
     mpirun -n 2 .venv/bin/python -m psph drilling_12500k --set time.end=3.526e-6 \\
         --set output.checkpoint_every=0 --out out/drilling_12500k_200   # 200 steps
     .venv/bin/python run/record_run.py out/drilling_12500k_200 --scene drilling_12500k
+    mpirun -n 2 .venv/bin/python -m psph drilling_12500k          # the whole run (hours)
+    mpirun -n 2 .venv/bin/python -m psph --restart out/drilling_12500k   # after a stop
+    .venv/bin/python run/record_run.py out/drilling_12500k --scene drilling_12500k
     mpirun -n 2 .venv/bin/python -m psph laser_1600k --out out/laser_1600k
     .venv/bin/python run/record_run.py out/laser_1600k --scene laser_1600k
+
+A run continued with ``--restart`` counts the steps of its last job only (its summary's
+times are that job's: the diagnostics' wall time starts again at a restart), and
+``step_median_s`` is the median of the steps' own wall times, which pauses and a
+loaded machine move less than the mean ``step_s``.
 
 ``run/performance_report.py`` puts the figures in ``docs/performance.md``.
 """
@@ -14,14 +22,26 @@ summary: every rank's peak resident set, Python processes included, and their su
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
+
+import numpy as np
 
 from results_io import append_rows, machine  # run/, this script's own folder
 
 CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "scale_runs.csv"
 FIELDS = ["date", "cpu", "scene", "ranks", "particles", "steps", "setup_s", "loop_s",
-          "step_s", "conduction_step_s", "peak_gb_per_rank", "peak_gb", "bytes_per_particle"]
+          "step_s", "conduction_step_s", "peak_gb_per_rank", "peak_gb", "bytes_per_particle", "step_median_s"]
+
+
+def last_job_steps(out_dir):
+    """The wall times (s) of the steps of the run's last job, from its diagnostics (each
+    row's ``wall_time`` is the time since the job's loop began, at the end of the step)."""
+    wall = np.array([float(r["wall_time"])
+                     for r in csv.DictReader(open(Path(out_dir) / "diagnostics.csv"))])
+    restarts = np.flatnonzero(np.diff(wall) < 0)
+    return np.diff(wall[restarts[-1] + 1 if restarts.size else 0:], prepend=0.0)
 
 
 def main():
@@ -31,11 +51,14 @@ def main():
     args = p.parse_args()
     s = json.loads((Path(args.out_dir) / "summary.json").read_text())
     t, m = s["time"], s["memory"]
+    walls = last_job_steps(args.out_dir)
+    steps = walls.size
     row = {**machine(), "scene": args.scene, "ranks": s["ranks"], "particles": s["particles"],
-           "steps": s["steps"], "setup_s": round(t["setup"], 2), "loop_s": round(t["loop"], 2),
-           "step_s": round(t["loop"] / s["steps"], 4),
+           "steps": steps, "setup_s": round(t["setup"], 2), "loop_s": round(t["loop"], 2),
+           "step_s": round(t["loop"] / steps, 4),
            "conduction_step_s": round(t["per_effect"].get("conduction", float("nan"))
-                                      / s["steps"], 4),
+                                      / steps, 4),
+           "step_median_s": round(float(np.median(walls)), 4),
            "peak_gb_per_rank": max(m["peak_rss_gb"]), "peak_gb": m["total_gb"],
            "bytes_per_particle": round(m["total_gb"] * 1e9 / s["particles"])}
     append_rows(CSV, FIELDS, [row])
