@@ -144,7 +144,7 @@ def slot_weights(ptr, end, vptr, val, regular, t, out):
 
 
 @njit(cache=True)
-def product(ptr, end, col, vptr, val, regular, t, x, out, scale, skip):
+def product(rows, starts, stops, col, vptr, val, regular, t, x, out, scale):
     # Unsigned indices (col is viewed as uint32) spare every load a negative-index
     # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
     # sums break the add chain; their order depends only on the row's column order
@@ -153,23 +153,23 @@ def product(ptr, end, col, vptr, val, regular, t, x, out, scale, skip):
     # val (from vptr[i] on): the same values into the same partial sums as one array of
     # weights per slot, so the same bits. The two loops stay separate: one loop over a
     # weight array chosen per row was 5 to 10% slower (203k FMFS with template rows: 12.6
-    # against 11.6 ms on 1 rank, 6.65 against 6.32 ms on 2). Rows flagged in skip are
-    # left alone: the stencil rows of psph.stencil_rows, which its sweep has done.
+    # against 11.6 ms on 1 rank, 6.65 against 6.32 ms on 2). Row rows[n] lists
+    # col[starts[n]:stops[n]]: the operator's own arrays, or a packed copy of the rows that
+    # are not stencil rows (psph.stencil_rows, whose sweep does the others).
     one = np.uint64(1)
     two = np.uint64(2)
     three = np.uint64(3)
     four = np.uint64(4)
     zero = np.uint64(0)
-    for i in range(ptr.shape[0] - 1):
-        if skip[i]:
-            continue
+    for n in range(rows.shape[0]):
+        i = rows[n]
         xi = x[i]
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         s3 = 0.0
-        k = np.uint64(ptr[i])
-        stop = np.uint64(end[i])
+        k = np.uint64(starts[n])
+        stop = np.uint64(stops[n])
         if regular[i]:
             m = zero
             while k + four <= stop:

@@ -35,7 +35,7 @@ import numpy as np
 
 from psph import checks, coupling, stencil_rows, template_rows
 from psph.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
-                      ghost_rows, product, row_slots, scatter_rows)
+                      ghost_rows, row_slots, scatter_rows)
 from psph.kernels import SUPPORT_FACTOR, kernel_id
 from psph.labels import neighbours_of
 from psph.schemes import CORRECTED, scheme_name
@@ -136,10 +136,7 @@ class LaplacianOperator(WeightStorage):
         stencil rows (:mod:`psph.stencil_rows`) are swept first, the others by their
         columns.
         """
-        st = self.stencil
-        st.apply(self.template, field, out, scale)
-        product(self.ptr, self.end, self.col.view(np.uint32), self.vptr, self.val,
-                self.regular, self.template, field, out, scale, st.flags)
+        self.stencil.apply(self, field, out, scale)
         return out
 
     @property
@@ -173,6 +170,8 @@ class LaplacianOperator(WeightStorage):
         rows = np.asarray(rows, dtype=np.int64)
         if rows.size == 0:
             return
+        if self._stencil is not None:  # their columns change: not from a packed copy
+            self._stencil.changed(self, rows)
         self.surface[rows] = surface
         if self.column_set is not None:
             sets = np.where(alive[rows], coupling.row_sets(None, surface), coupling.NO_ROW)

@@ -17,7 +17,8 @@ independent of the rank count, and of which rows are stencil rows.
 :func:`sweep` runs over the whole index range ``[lo, hi)`` from the first stencil row
 to the last (every index in it reads only local values, by the offsets of those two
 rows), in strips of :data:`STRIP` rows; the CSR product then overwrites the rows that
-are not stencil rows. It is used only where there are :data:`MIN_ROWS` stencil rows or
+are not stencil rows, from a packed copy of their columns (so that it streams them:
+12.1 against 15.7 to 16.2 ms for those rows at 1.6M on 2 ranks). It is used only where there are :data:`MIN_ROWS` stencil rows or
 more, filling at least :data:`MIN_FILL` of that range (the box; a mesh part's masked
 lattice has no fixed offsets). A row that leaves the template
 (:meth:`psph.template_rows.WeightStorage.allocate`) leaves the stencil rows at once; a
@@ -33,6 +34,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from psph.csr import gather_rows, product
+
 STRIP = 512
 """Rows a strip of :func:`sweep` holds partial sums for (4 x 512 doubles: 16 KB, in L1)."""
 
@@ -42,10 +45,18 @@ MIN_FILL = 0.5
 MIN_ROWS = 64
 """Fewest stencil rows to use the sweep at all (a jittered cloud has one: the template's)."""
 
+REPACK = 0.125
+"""Rows changed since the copy of the other rows' columns, as a fraction of its rows, at
+which it is made again."""
+
 
 class Stencil:
     """The stencil rows of an operator: ``flags`` (bool per row), ``off`` (the offsets,
-    in slot order), the range ``[lo, hi)`` that :func:`sweep` covers (empty: none)."""
+    in slot order), the range ``[lo, hi)`` that :func:`sweep` covers (empty: none); and
+    the other rows, for the CSR product: while there are stencil rows, a packed copy of
+    their columns (``rest``: rows, starts, stops, columns; contiguous, so that the product
+    streams them), with the rows changed since (``extra``) read from the operator's own
+    arrays, until there are :data:`REPACK` times as many; without, the operator's arrays."""
 
     def __init__(self, op):
         n = op.n_rows
@@ -53,6 +64,8 @@ class Stencil:
         self.off = np.zeros(0, dtype=np.int64)
         self.lo = self.hi = self.count = self.reach = 0
         self.acc = np.zeros(4 * STRIP)
+        self.every = np.arange(n, dtype=np.int64)
+        self.rest, self.extra, self.dirty = None, np.zeros(0, dtype=np.int64), False
         regular = np.flatnonzero(op.regular)
         if regular.size == 0 or op.template.size == 0:
             return
@@ -69,6 +82,7 @@ class Stencil:
                 break
         self.count, self.off, self.flags = best
         self._span()
+        self.dirty = True  # packed at the first product
 
     def _span(self):
         """The sweep's range from the flags, or none where too few rows are left in it."""
@@ -80,30 +94,83 @@ class Stencil:
             self.flags[:] = False
             self.lo = self.hi = self.count = self.reach = 0
 
+    def pack(self, op):
+        """The other rows (not stencil rows) for the CSR product: a packed copy of their
+        columns while there are stencil rows; none (the operator's arrays) otherwise."""
+        self.extra = np.zeros(0, dtype=np.int64)
+        self.rest, self.dirty = None, False
+        if self.hi == self.lo:
+            return
+        rows = np.flatnonzero(~self.flags)
+        ptr, col = gather_rows(op.ptr, op.end, op.col, rows, op.n_rows)
+        self.rest = (rows, ptr[rows], ptr[rows + 1], col.view(np.uint32))
+
+    def changed(self, op, rows):
+        """``rows`` get other columns (or lose them: rebuilt, emptied): the CSR product
+        reads them from the operator's arrays from now on."""
+        if self.rest is None or self.rest[0].size == 0:
+            return
+        packed, starts, stops, _ = self.rest
+        rows = np.asarray(rows, dtype=np.int64)
+        at = np.minimum(np.searchsorted(packed, rows), packed.size - 1)
+        mine = at[packed[at] == rows]
+        stops[mine] = starts[mine]  # empty there; the extra rows overwrite them
+        self.extra = np.union1d(self.extra, packed[mine])
+        if self.extra.size > REPACK * packed.size:
+            self.dirty = True  # packed again at the next product: the columns change now
+
     @property
     def rows(self) -> int:
         """How many rows are stencil rows."""
         return int(np.count_nonzero(self.flags))
 
-    def leave(self, rows):
-        """``rows`` are stencil rows no more (their weights or columns change); the range
-        shrinks, or the sweep stops, once too few are left in it."""
+    def leave(self, op, rows):
+        """``rows`` are stencil rows no more (their weights or columns change): the CSR
+        product does them, from the operator's arrays; the range shrinks, or the sweep
+        stops, once too few are left in it."""
         if self.count == 0:
             return
-        self.count -= int(np.count_nonzero(self.flags[rows]))
+        rows = np.asarray(rows, dtype=np.int64)
+        leaving = rows[self.flags[rows]]
+        self.count -= leaving.size
         self.flags[rows] = False
+        self.extra = np.union1d(self.extra, leaving)
         if self.count < MIN_ROWS or self.count < MIN_FILL * (self.hi - self.lo):
             self._span()
+            self.dirty = True
 
-    def apply(self, t, x, out, scale):
-        """The stencil part of the product (every row of ``[lo, hi)``, to be overwritten
-        where it is not a stencil row)."""
+    def apply(self, op, x, out, scale):
+        """``out = scale * lap(x)``: the sweep over ``[lo, hi)``, then the other rows by
+        their columns, over what the sweep wrote there."""
+        self.swept(op, x, out, scale)
+        self.others(op, x, out, scale)
+
+    def swept(self, op, x, out, scale):
+        """The sweep over ``[lo, hi)`` (every row there, as a stencil row)."""
+        t = op.template
         if self.hi > self.lo:
             if x.shape[0] < self.reach or t.shape[0] != self.off.shape[0]:
                 raise ValueError(f"the sweep reads {self.reach} field values with "
                                  f"{self.off.shape[0]} weights; got {x.shape[0]} and "
                                  f"{t.shape[0]}")
             sweep(self.lo, self.hi, self.off, t, x, out, scale, self.acc)
+
+    def others(self, op, x, out, scale):
+        """The rows that are not stencil rows, by their columns: the packed ones, then
+        the extra ones (changed since) from the operator's arrays."""
+        if self.dirty:
+            self.pack(op)
+        col = op.col.view(np.uint32)
+        if self.rest is None:  # no stencil rows: every row from the operator's arrays
+            product(self.every, op.ptr[:-1], op.end, col, op.vptr, op.val, op.regular,
+                    op.template, x, out, scale)
+            return
+        rows, starts, stops, packed = self.rest
+        product(rows, starts, stops, packed, op.vptr, op.val, op.regular, op.template, x,
+                out, scale)
+        if self.extra.size:
+            product(self.extra, op.ptr[self.extra], op.end[self.extra], col, op.vptr,
+                    op.val, op.regular, op.template, x, out, scale)
 
 
 @njit(cache=True)

@@ -84,7 +84,7 @@ class WeightStorage:
         self.regular[rows] = False
         stencil = getattr(self, "_stencil", None)
         if stencil is not None:  # their columns or weights are about to change
-            stencil.leave(rows)
+            stencil.leave(self, rows)
 
     def materialise(self, rows):
         """The template rows among ``rows`` get storage holding the template's weights

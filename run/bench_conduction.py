@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 import psph
-from psph.csr import product
 from psph.parallel import world
 from bench_operator import timed, triad  # run/, this script's own folder
 from results_io import append_rows, machine
@@ -79,10 +78,8 @@ def main():
     conduction()
     t_conduction = timed(comm, conduction, args.repeats)
     st = op.stencil
-    t_sweep = timed(comm, lambda: st.apply(op.template, field, out, sim.alpha), args.repeats)
-    t_rows = timed(comm, lambda: product(op.ptr, op.end, op.col.view(np.uint32), op.vptr, op.val,
-                                         op.regular, op.template, field, out, sim.alpha,
-                                         st.flags), args.repeats)
+    t_sweep = timed(comm, lambda: st.swept(op, field, out, sim.alpha), args.repeats)
+    t_rows = timed(comm, lambda: st.others(op, field, out, sim.alpha), args.repeats)
     n = int(args.triad_mib * 2**20 / 8)
     a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
     triad(a, b, c, 3.0)

@@ -15,8 +15,8 @@ from test_template import lattice_operator, plain, sheet_operator
 def csr_only(op, f, scale=1.0):
     """The product with no row swept: every row by its columns."""
     out = np.full(op.n_rows, np.nan)
-    product(op.ptr, op.end, op.col.view(np.uint32), op.vptr, op.val, op.regular,
-            op.template, f, out, scale, np.zeros(op.n_rows, dtype=np.bool_))
+    product(np.arange(op.n_rows), op.ptr[:-1], op.end, op.col.view(np.uint32), op.vptr,
+            op.val, op.regular, op.template, f, out, scale)
     return out
 
 
@@ -82,8 +82,8 @@ def test_the_sweep_is_the_csr_product_for_any_number_of_slots(n_slots):
     ptr = np.concatenate([[0], np.cumsum(lengths)])
     col = np.concatenate([i + off for i in range(lo, hi)]).astype(np.uint32)
     want = np.full(n, np.nan)
-    product(ptr, ptr[1:].copy(), col, np.full(n, -1), np.zeros(0), lengths > 0, t, x, want,
-            0.7, np.zeros(n, dtype=np.bool_))
+    product(np.arange(n), ptr[:-1], ptr[1:], col, np.full(n, -1), np.zeros(0), lengths > 0,
+            t, x, want, 0.7)
     got = np.full(n, np.nan)
     stencil_rows.sweep(lo, hi, off.astype(np.int64), t, x, got, 0.7,
                        np.zeros(4 * stencil_rows.STRIP))
@@ -105,3 +105,24 @@ def test_the_sweep_shrinks_and_stops_as_rows_leave():
     assert op.stencil.rows == rows.size
     with pytest.raises(ValueError, match="field values"):  # a field too short to sweep
         op.apply(f[: op.stencil.reach - 1], np.zeros(op.n_rows))
+
+
+def test_rebuilt_rows_leave_the_packed_copy_and_it_is_made_again():
+    """The other rows' columns are a packed copy; a row rebuilt (its columns compacted, or
+    emptied) is read from the operator's arrays until the copy is made again, after
+    REPACK times its rows changed: the product stays the CSR product's, bit for bit."""
+    op, pos, vol, centre, surface = sheet_operator(True, n=(23, 21, 25))
+    f = field(pos)
+    op.apply(f, np.zeros(op.n_rows))  # the copy is made at the first product
+    st = op.stencil
+    packed = st.rest[0].size
+    alive = np.ones(len(pos), dtype=np.bool_)
+    repacked = False
+    for top in np.flatnonzero(surface)[::7]:  # surface rows lose a neighbour, one by one
+        alive[top] = False
+        rows = np.append(op.row(top)[0], top).astype(np.int64)
+        op.rebuild_rows(rows, pos, vol, alive, surface[rows])
+        got = op.apply(f, np.zeros(op.n_rows))
+        assert got.tobytes() == csr_only(op, f).tobytes()
+        repacked |= st.extra.size == 0 and st.rest is not None
+    assert repacked and st.rest[0].size >= packed  # made again, with the rows that left
