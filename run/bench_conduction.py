@@ -10,8 +10,8 @@ once. The traffic the product needs at the least, per rank:
 - nothing a nonzero of a stencil row (``psph.stencil_rows``: a template row swept at
   fixed index offsets), 4 bytes (the column) a nonzero of another template row, whose
   weights stay in cache, and 12 (column and weight) a nonzero of any other row;
-- 1 (stencil flag) and 8 (the result) a row; 8 + 8 (row start and end) and 1 (template
-  flag) more a row that is not a stencil row;
+- 8 (the result) a row, and 8 + 8 + 8 (its index, start and stop in the packed copy of
+  those rows' columns) and 1 (template flag) more a row that is not a stencil row;
 - 8 a local particle (the field, read once);
 - the halo: 8 a ghost, sent and received.
 
@@ -54,7 +54,9 @@ def traffic(op, particles, halo, swept=None) -> int:
     template = int(lengths[op.regular & ~swept].sum())
     own = int(lengths[~op.regular].sum())
     ghosts = particles.n_local - particles.n_owned
-    rows = 9 * op.n_rows + 17 * int(np.count_nonzero(~swept))
+    others = int(np.count_nonzero(~swept))
+    rows = (8 * op.n_rows + 25 * others if others < op.n_rows
+            else 25 * op.n_rows)  # no stencil rows: start, end, flag and result a row
     return (4 * template + 12 * own + rows + 8 * particles.n_local + 16 * ghosts,
             int(lengths[op.regular].sum()), int(lengths[swept].sum()))
 

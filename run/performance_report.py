@@ -350,8 +350,8 @@ def conduction_section():
     out += [f"The conduction of one step (the halo exchange and one operator product, as the "
             f"scene runs it: template rows, stencil rows, the pair coupling) against the least "
             f"traffic it needs (nothing a nonzero of a stencil row, which is swept at fixed "
-            f"index offsets, 4 bytes a nonzero of another template row, 12 any other; 9 bytes a "
-            f"row and 17 more a row that is not a stencil row; 8 a local particle, 16 a ghost) "
+            f"index offsets, 4 bytes a nonzero of another template row, 12 any other; 8 bytes a "
+            f"row and 25 more a row that is not a stencil row; 8 a local particle, 16 a ghost) "
             f"at the triad bandwidth of the same run, all ranks at once ({when(rows)}). The bar "
             f"(issue 13) is a ratio of at most 1.5 at 1.6M.", "",
             "| scene | ranks | particles | nonzeros | in template rows | swept | least traffic | "
