@@ -64,8 +64,8 @@ class Stencil:
         self.off = np.zeros(0, dtype=np.int64)
         self.lo = self.hi = self.count = self.reach = 0
         self.acc = np.zeros(4 * STRIP)
-        self.every = np.arange(n, dtype=np.int64)
-        self.rest, self.extra, self.dirty = None, np.zeros(0, dtype=np.int64), False
+        self.rest, self.every, self.extra = None, None, np.zeros(0, dtype=np.int64)
+        self.dirty = True  # packed at the first product
         regular = np.flatnonzero(op.regular)
         if regular.size == 0 or op.template.size == 0:
             return
@@ -82,7 +82,6 @@ class Stencil:
                 break
         self.count, self.off, self.flags = best
         self._span()
-        self.dirty = True  # packed at the first product
 
     def _span(self):
         """The sweep's range from the flags, or none where too few rows are left in it."""
@@ -98,8 +97,9 @@ class Stencil:
         """The other rows (not stencil rows) for the CSR product: a packed copy of their
         columns while there are stencil rows; none (the operator's arrays) otherwise."""
         self.extra = np.zeros(0, dtype=np.int64)
-        self.rest, self.dirty = None, False
-        if self.hi == self.lo:
+        self.rest, self.every, self.dirty = None, None, False
+        if self.hi == self.lo:  # every row by the operator's arrays
+            self.every = np.arange(op.n_rows, dtype=np.int64)
             return
         rows = np.flatnonzero(~self.flags)
         ptr, col = gather_rows(op.ptr, op.end, op.col, rows, op.n_rows)
@@ -121,8 +121,8 @@ class Stencil:
 
     @property
     def rows(self) -> int:
-        """How many rows are stencil rows."""
-        return int(np.count_nonzero(self.flags))
+        """How many rows are stencil rows (kept as they leave)."""
+        return self.count
 
     def leave(self, op, rows):
         """``rows`` are stencil rows no more (their weights or columns change): the CSR
@@ -192,7 +192,8 @@ def find(ptr, end, col, regular, off, flags):
 def sweep(lo, hi, off, t, x, out, scale, acc):
     """``out[i]`` for every ``i`` in ``[lo, hi)`` as a stencil row (see the module
     docstring). The inner loops run along consecutive rows (vectorised); each takes
-    sixteen, eight or four slots at a time into the four partial sums, in slot order."""
+    sixteen or eight slots at a time into the four partial sums, then one, in slot
+    order."""
     n_slots = off.shape[0]
     main = n_slots - n_slots % 4
     main8 = main - main % 8
@@ -247,24 +248,14 @@ def sweep(lo, hi, off, t, x, out, scale, acc):
                 s2[r] = (s2[r] + t2 * (x[o2 + r] - xi)) + t6 * (x[o6 + r] - xi)
                 s3[r] = (s3[r] + t3 * (x[o3 + r] - xi)) + t7 * (x[o7 + r] - xi)
                 r += one
-        for m in range(main8, main, 4):
-            t0, t1, t2, t3 = t[m], t[m + 1], t[m + 2], t[m + 3]
-            o0, o1, o2, o3 = (np.uint64(a + off[m]), np.uint64(a + off[m + 1]),
-                              np.uint64(a + off[m + 2]), np.uint64(a + off[m + 3]))
-            r = np.uint64(0)
-            while r < uw:
-                xi = x[ua + r]
-                s0[r] += t0 * (x[o0 + r] - xi)
-                s1[r] += t1 * (x[o1 + r] - xi)
-                s2[r] += t2 * (x[o2 + r] - xi)
-                s3[r] += t3 * (x[o3 + r] - xi)
-                r += one
-        for m in range(main, n_slots):
+        for m in range(main8, n_slots):  # one slot at a time: its sum, the first past main
+            q = m % 4 if m < main else 0
+            s = acc[q * width:(q + 1) * width]
             tm = t[m]
             o = np.uint64(a + off[m])
             r = np.uint64(0)
             while r < uw:
-                s0[r] += tm * (x[o + r] - x[ua + r])
+                s[r] += tm * (x[o + r] - x[ua + r])
                 r += one
         r = np.uint64(0)
         while r < uw:

@@ -42,7 +42,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "run"))
 
-from results_io import machine, write_rows  # noqa: E402
+from results_io import job_walls, machine, write_rows  # noqa: E402
 
 SIZES = {"27k": ("5e-6", "1.5", "laser_27k"), "203k": ("2.5e-6", "1.5", "laser_203k"),
          "672k": ("1.6666666666666667e-6", "1.5", "laser_672k"),
@@ -123,8 +123,7 @@ def from_run(out_dir, model, size, window):
             series[-1]["penetration_depth"]), "penetration_time": float("nan"),
             "energy": {"relative_residual": float(series[-1]["relative_residual"])}}
     t = np.array([float(r["time"]) for r in series])
-    wall = np.array([float(r["wall_time"]) for r in series])  # from 0 again at a restart
-    loop = float(wall[np.flatnonzero(np.diff(wall) < 0)].sum() + wall[-1])  # every job's
+    loop = float(sum(job[-1] for job in job_walls(series)))  # every job's loop
     d = mean_depth(fields, t, cfg)
     velocity, points = front_velocity(t, d, *window)
     return {"model": model, "size": size, "dx_um": cfg.domain.dx * 1e6,

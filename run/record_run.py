@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from results_io import append_rows, machine  # run/, this script's own folder
+from results_io import append_rows, job_walls, machine  # run/, this script's own folder
 
 CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "scale_runs.csv"
 FIELDS = ["date", "cpu", "scene", "ranks", "particles", "steps", "setup_s", "loop_s",
@@ -36,12 +36,9 @@ FIELDS = ["date", "cpu", "scene", "ranks", "particles", "steps", "setup_s", "loo
 
 
 def last_job_steps(out_dir):
-    """The wall times (s) of the steps of the run's last job, from its diagnostics (each
-    row's ``wall_time`` is the time since the job's loop began, at the end of the step)."""
-    wall = np.array([float(r["wall_time"])
-                     for r in csv.DictReader(open(Path(out_dir) / "diagnostics.csv"))])
-    restarts = np.flatnonzero(np.diff(wall) < 0)
-    return np.diff(wall[restarts[-1] + 1 if restarts.size else 0:], prepend=0.0)
+    """The wall times (s) of the steps of the run's last job, from its diagnostics."""
+    last = job_walls(csv.DictReader(open(Path(out_dir) / "diagnostics.csv")))[-1]
+    return np.diff(last, prepend=0.0)
 
 
 def main():

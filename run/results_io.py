@@ -72,3 +72,13 @@ def write_rows(path, fields, rows) -> None:
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
+
+
+def job_walls(series) -> list:
+    """The ``wall_time`` of a run's diagnostics rows (``series``: dicts), one array a job:
+    each row's is the time since that job's loop began, at the end of the step, so it
+    starts again at a ``--restart``."""
+    import numpy as np
+
+    wall = np.array([float(r["wall_time"]) for r in series])
+    return np.split(wall, np.flatnonzero(np.diff(wall) < 0) + 1)

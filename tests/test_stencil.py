@@ -46,7 +46,8 @@ def test_rows_that_leave_the_template_leave_the_stencil_rows():
     assert op.stencil.flags[rows].all()
     for o in (op, reference):
         o.rebuild_rows(rows, pos, vol, alive, np.zeros(rows.size, dtype=np.bool_))
-    assert not op.stencil.flags[rows].any() and op.stencil.rows == before - rows.size
+    assert not op.stencil.flags[rows].any()
+    assert op.stencil.rows == np.count_nonzero(op.stencil.flags) == before - rows.size
     f = field(pos)
     got = op.apply(f, np.zeros(op.n_rows))
     assert got.tobytes() == csr_only(op, f).tobytes()
@@ -96,7 +97,8 @@ def test_the_sweep_shrinks_and_stops_as_rows_leave():
     st = op.stencil
     rows = np.flatnonzero(st.flags)
     op.materialise(rows[: rows.size // 2])  # the first half leave: the range shrinks
-    assert st.count == st.rows == rows.size - rows.size // 2 and st.lo == rows[rows.size // 2]
+    assert np.count_nonzero(st.flags) == st.rows == rows.size - rows.size // 2
+    assert st.lo == rows[rows.size // 2]
     op.materialise(np.flatnonzero(st.flags)[stencil_rows.MIN_ROWS - 1:])  # too few: none
     assert st.rows == 0 and st.hi == st.lo
     f = field(pos)
