@@ -22,6 +22,14 @@ also timed apart (``sweep_ms``, ``rows_ms``), and ``csr_bound_ms`` is the bound 
 traffic that the same rows need without the sweep (every template row's columns read:
 the least traffic before the stencil rows).
 
+What the product costs without waiting for memory (``floor_ms``) is measured too: the same
+kernels, on the same rows, over windows small enough to stay in each core's L2 cache
+(:data:`SWEEP_WINDOW` rows of the sweep, :data:`ROWS_WINDOW` of the other rows, at three
+places each), called again and again; their time a row (sweep) and a nonzero (the other
+rows), over every row of the rank, is the time the product takes where every byte is
+already in cache. Where it is close to the conduction and above the bound, the product is
+limited by its instructions, not by its memory traffic.
+
     source run/env.sh
     mpirun -n 2 .venv/bin/python run/bench_conduction.py [--scene laser_1600k]
 
@@ -31,6 +39,7 @@ Appends to ``docs/results/bench_conduction.csv`` (``run/performance_report.py``)
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
@@ -39,11 +48,20 @@ import psph
 from psph.parallel import world
 from bench_operator import timed, triad  # run/, this script's own folder
 from results_io import append_rows, machine
+from psph.csr import product
+from psph.stencil_rows import sweep
+
+SWEEP_WINDOW = 1024
+"""Rows of the sweep timed in cache (the field it reads: about 37 lattice lines of them)."""
+
+ROWS_WINDOW = 256
+"""Other rows timed in cache (about 20 000 nonzeros: 240 KB of columns and weights)."""
 
 CSV = Path(__file__).resolve().parent.parent / "docs" / "results" / "bench_conduction.csv"
 FIELDS = ["date", "cpu", "scene", "ranks", "particles", "nnz", "template_nnz",
           "traffic_mb", "conduction_ms", "triad_gbs", "bound_ms", "ratio", "repeats", "stencil_nnz",
-          "sweep_ms", "rows_ms", "csr_bound_ms"]
+          "sweep_ms", "rows_ms", "csr_bound_ms", "floor_ms", "floor_sweep_ms",
+          "floor_rows_ms"]
 
 
 def traffic(op, particles, halo, swept=None) -> int:
@@ -59,6 +77,58 @@ def traffic(op, particles, halo, swept=None) -> int:
             else 25 * op.n_rows)  # no stencil rows: start, end, flag and result a row
     return (4 * template + 12 * own + rows + 8 * particles.n_local + 16 * ghosts,
             int(lengths[op.regular].sum()), int(lengths[swept].sum()))
+
+
+def _scatter(rows, values, n):
+    """``values`` (one a row of ``rows``) as an array over all ``n`` rows."""
+    full = np.zeros(n, dtype=values.dtype)
+    full[rows] = values
+    return full
+
+
+def in_cache(op, x, out, scale, calls=40):
+    """This rank's product time with every byte in cache (see the module docstring): the
+    sweep's time a row and the other rows' time a nonzero, each the median of three
+    windows, over all its rows: ``(sweep, other rows)``."""
+    st = op.stencil
+    st.others(op, x, out, scale)  # packs the other rows
+    t = op.template
+
+    def per_call(f):  # this rank's own clock: the ranks' windows may differ in number
+        f()
+        times = []
+        for _ in range(5):
+            start = time.perf_counter()
+            for _ in range(calls):
+                f()
+            times.append(time.perf_counter() - start)
+        return float(np.median(times)) / calls
+
+    swept = 0.0
+    if st.hi > st.lo:
+        width = min(SWEEP_WINDOW, st.hi - st.lo)
+        each = []
+        for q in (1, 2, 3):
+            a = st.lo + (st.hi - st.lo - width) * q // 4
+            each.append(per_call(lambda: sweep(a, a + width, st.off, t, x, out, scale,
+                                               st.acc)) / width)
+        swept = float(np.median(each)) * (st.hi - st.lo)
+    if st.rest is None:  # no stencil rows: every row by the operator's arrays
+        rows, starts, stops, col = st.every, op.ptr[:-1], op.end, op.col.view(np.uint32)
+    else:
+        rows, starts, stops, col = st.rest
+        starts, stops = _scatter(rows, starts, op.n_rows), _scatter(rows, stops, op.n_rows)
+    lengths = (stops - starts)[rows]
+    each = []
+    for q in (1, 2, 3):
+        part = rows[max(0, (rows.size - ROWS_WINDOW) * q // 4):][:ROWS_WINDOW]
+        nnz = int(lengths[np.searchsorted(rows, part)].sum())
+        if nnz:
+            each.append(per_call(lambda: product(part, starts[part], stops[part], col, op.vptr,
+                                                 op.val, op.regular, t, x, out, scale)) / nnz)
+    total = int(lengths.sum())
+    others = float(np.median(each)) * total if each else 0.0
+    return swept, others
 
 
 def main():
@@ -82,6 +152,10 @@ def main():
     st = op.stencil
     t_sweep = timed(comm, lambda: st.swept(op, field, out, sim.alpha), args.repeats)
     t_rows = timed(comm, lambda: st.others(op, field, out, sim.alpha), args.repeats)
+    comm.barrier()
+    floors = in_cache(op, field, out, sim.alpha)
+    floor = comm.max(sum(floors))
+    floor_sweep, floor_rows = comm.max(floors[0]), comm.max(floors[1])
     n = int(args.triad_mib * 2**20 / 8)
     a, b, c = np.zeros(n), np.random.random(n), np.random.random(n)
     triad(a, b, c, 3.0)
@@ -100,7 +174,9 @@ def main():
            "conduction_ms": round(t_conduction * 1e3, 3), "triad_gbs": round(triad_gbs, 2),
            "bound_ms": round(bound * 1e3, 3), "ratio": round(t_conduction / bound, 3),
            "repeats": args.repeats, "sweep_ms": round(t_sweep * 1e3, 3),
-           "rows_ms": round(t_rows * 1e3, 3), "csr_bound_ms": round(csr_bound * 1e3, 3)}
+           "rows_ms": round(t_rows * 1e3, 3), "csr_bound_ms": round(csr_bound * 1e3, 3),
+           "floor_ms": round(floor * 1e3, 3), "floor_sweep_ms": round(floor_sweep * 1e3, 3),
+           "floor_rows_ms": round(floor_rows * 1e3, 3)}
     if comm.is_root:
         print(f"{args.scene}: {row['particles']:,} particles, {row['nnz']:,} nonzeros "
               f"({row['template_nnz'] / row['nnz']:.0%} in template rows, "
@@ -112,6 +188,10 @@ def main():
         print(f"  sweep of the stencil rows {row['sweep_ms']:.2f} ms, the other rows "
               f"{row['rows_ms']:.2f} ms; without the sweep the bound would be "
               f"{row['csr_bound_ms']:.2f} ms")
+        print(f"  in cache (no wait for memory) the same product takes {row['floor_ms']:.2f} "
+              f"ms (sweep {row['floor_sweep_ms']:.2f}, other rows {row['floor_rows_ms']:.2f}): "
+              f"the conduction is {t_conduction / floor:.2f} times that, the bound "
+              f"{bound / floor:.2f} times")
         append_rows(CSV, FIELDS, [row])
 
 

@@ -355,24 +355,36 @@ def conduction_section():
             f"at the triad bandwidth of the same run, all ranks at once ({when(rows)}). The bar "
             f"(issue 13) is a ratio of at most 1.5 at 1.6M.", "",
             "| scene | ranks | particles | nonzeros | in template rows | swept | least traffic | "
-            "conduction | triad | bound | ratio |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "conduction | triad | bound | ratio | in cache |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        floor = r.get("floor_ms")
+        floor = f"{floor:.1f} ms" if floor not in (None, "") else "not measured"
         out.append(f"| {r['scene']} | {r['ranks']} | {r['particles']:,} | {r['nnz']:,} | "
                    f"{r['template_nnz'] / r['nnz']:.0%} | {r['stencil_nnz'] / r['nnz']:.0%} | "
                    f"{r['traffic_mb']:.0f} MB | "
                    f"{r['conduction_ms']:.1f} ms | {r['triad_gbs']:.2f} GB/s | "
-                   f"{r['bound_ms']:.1f} ms | {r['ratio']:.2f} |")
-    big = [r for r in rows if r["scene"] == "laser_1600k" and r.get("sweep_ms") not in (None, "")]
+                   f"{r['bound_ms']:.1f} ms | {r['ratio']:.2f} | {floor} |")
+    big = [r for r in rows if r["scene"] == "laser_1600k" and r.get("floor_ms") not in (None, "")]
     if big:
         r = big[-1]
-        out += ["", f"At 1.6M the sweep of the stencil rows (`psph/stencil_rows.py`) takes "
-                f"{r['sweep_ms']:.1f} ms of it and moves almost nothing: it is bound by its "
-                f"arithmetic (three operations a nonzero, vectorised across rows), not by memory. "
-                f"The other rows, by their columns, take {r['rows_ms']:.1f} ms. So the ratio to "
-                f"the least traffic is above the bar (not met), while the conduction itself got "
-                f"faster (the CSV keeps the earlier rows): without the sweep, the least traffic of the same rows (every template "
-                f"row's columns read, as before the stencil rows) allows {r['csr_bound_ms']:.1f} "
-                f"ms at this bandwidth, and the conduction takes "
+        out += ["", f"*In cache* is the same product with no wait for memory: its kernels timed "
+                f"over windows of rows that stay in each core's L2 cache, called again and again, "
+                f"per row (the sweep) and per nonzero (the other rows), over every row. At 1.6M "
+                f"the sweep of the stencil rows (`psph/stencil_rows.py`) takes "
+                f"{r['sweep_ms']:.1f} ms, and {r['floor_sweep_ms']:.1f} ms in cache: it is "
+                f"limited by its instructions (three operations a nonzero, vectorised across "
+                f"rows, the CSR product's order kept so that it gives the same bits), and moves "
+                f"almost no bytes. The other rows, by their columns, take {r['rows_ms']:.1f} ms, "
+                f"{r['floor_rows_ms']:.1f} ms of it in cache. The whole conduction takes "
+                f"{r['conduction_ms'] / r['floor_ms']:.2f} times its in-cache time, while the "
+                f"traffic bound is {r['bound_ms'] / r['floor_ms']:.2f} times it: on these two "
+                f"cores, which share the socket's memory bandwidth, the product is limited by "
+                f"its instructions, not by its memory traffic, and the ratio to the traffic "
+                f"bound (the bar) is not met; every byte the sweep spares lowers the bound, not "
+                f"the time. Without the sweep the least traffic of the same rows (every "
+                f"template row's columns read, as before the stencil rows) would allow "
+                f"{r['csr_bound_ms']:.1f} ms at this bandwidth: the conduction takes "
                 f"{r['conduction_ms'] / r['csr_bound_ms']:.2f} times that."]
     return out + ["", "`(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py "
                   "--scene laser_1600k)`", ""]
