@@ -18,9 +18,10 @@ independent of the rank count, and of which rows are stencil rows.
 to the last (every index in it reads only local values, by the offsets of those two
 rows), in strips of :data:`STRIP` rows; the CSR product then overwrites the rows that
 are not stencil rows, from a packed copy of their columns (so that it streams them:
-12.1 against 15.7 to 16.2 ms for those rows at 1.6M on 2 ranks). It is used only where there are :data:`MIN_ROWS` stencil rows or
-more, filling at least :data:`MIN_FILL` of that range (the box; a mesh part's masked
-lattice has no fixed offsets). A row that leaves the template
+12.1 against 15.7 to 16.2 ms for those rows at 1.6M on 2 ranks), a block of
+:data:`BLOCK` swept rows at a time (:func:`interleaved`). It is used only where there
+are :data:`MIN_ROWS` stencil rows or more, filling at least :data:`MIN_FILL` of that
+range (the box; a mesh part's masked lattice has no fixed offsets). A row that leaves the template
 (:meth:`psph.template_rows.WeightStorage.allocate`) leaves the stencil rows at once; a
 new template makes them be found again. The columns of the stencil rows stay stored:
 the neighbour queries of removal and labels read them.
@@ -44,6 +45,12 @@ MIN_FILL = 0.5
 
 MIN_ROWS = 64
 """Fewest stencil rows to use the sweep at all (a jittered cloud has one: the template's)."""
+
+BLOCK = 16384
+"""Rows of the sweep after which :func:`interleaved` multiplies the other rows among them
+(the field values around them are still in cache): at 1.6M on 2 ranks 0.96 of the time of
+the two passes one after the other (median of 15 alternated rounds, quartiles 0.93 and
+0.98); blocks of 2048 to 131072 rows gave 0.92 to 0.96 in an earlier comparison."""
 
 REPACK = 0.125
 """Rows changed since the copy of the other rows' columns, as a fraction of its rows, at
@@ -140,20 +147,33 @@ class Stencil:
             self.dirty = True
 
     def apply(self, op, x, out, scale):
-        """``out = scale * lap(x)``: the sweep over ``[lo, hi)``, then the other rows by
-        their columns, over what the sweep wrote there."""
-        self.swept(op, x, out, scale)
-        self.others(op, x, out, scale)
+        """``out = scale * lap(x)``: the sweep over ``[lo, hi)`` in blocks of :data:`BLOCK`
+        rows, each followed by the packed other rows among them (over what the sweep wrote
+        there), then the extra ones; the same result as :meth:`swept` then :meth:`others`,
+        bit for bit."""
+        if self.dirty:
+            self.pack(op)
+        if self.rest is None:
+            self.others(op, x, out, scale)
+            return
+        self._check(op, x)
+        rows, starts, stops, packed = self.rest
+        interleaved(self.lo, self.hi, self.off, op.template, x, out, scale, self.acc, rows,
+                    starts, stops, packed, op.vptr, op.val, op.regular, BLOCK)
+        self._extra(op, x, out, scale)
+
+    def _check(self, op, x):
+        t = op.template
+        if x.shape[0] < self.reach or t.shape[0] != self.off.shape[0]:
+            raise ValueError(f"the sweep reads {self.reach} field values with "
+                             f"{self.off.shape[0]} weights; got {x.shape[0]} and "
+                             f"{t.shape[0]}")
 
     def swept(self, op, x, out, scale):
         """The sweep over ``[lo, hi)`` (every row there, as a stencil row)."""
-        t = op.template
         if self.hi > self.lo:
-            if x.shape[0] < self.reach or t.shape[0] != self.off.shape[0]:
-                raise ValueError(f"the sweep reads {self.reach} field values with "
-                                 f"{self.off.shape[0]} weights; got {x.shape[0]} and "
-                                 f"{t.shape[0]}")
-            sweep(self.lo, self.hi, self.off, t, x, out, scale, self.acc)
+            self._check(op, x)
+            sweep(self.lo, self.hi, self.off, op.template, x, out, scale, self.acc)
 
     def others(self, op, x, out, scale):
         """The rows that are not stencil rows, by their columns: the packed ones, then
@@ -168,9 +188,14 @@ class Stencil:
         rows, starts, stops, packed = self.rest
         product(rows, starts, stops, packed, op.vptr, op.val, op.regular, op.template, x,
                 out, scale)
+        self._extra(op, x, out, scale)
+
+    def _extra(self, op, x, out, scale):
+        """The rows changed since the packed copy, from the operator's arrays."""
         if self.extra.size:
-            product(self.extra, op.ptr[self.extra], op.end[self.extra], col, op.vptr,
-                    op.val, op.regular, op.template, x, out, scale)
+            product(self.extra, op.ptr[self.extra], op.end[self.extra],
+                    op.col.view(np.uint32), op.vptr, op.val, op.regular, op.template, x,
+                    out, scale)
 
 
 @njit(cache=True)
@@ -186,6 +211,29 @@ def find(ptr, end, col, regular, off, flags):
                     good = False
                     break
         flags[i] = good
+
+
+@njit(cache=True)
+def interleaved(lo, hi, off, t, x, out, scale, acc, rows, starts, stops, col, vptr, val,
+                regular, block):
+    """The sweep over ``[lo, hi)`` and the CSR product of ``rows`` (sorted; their columns
+    ``col[starts[n]:stops[n]]``), a block of ``block`` rows of the sweep, then the rows
+    among them; the rows before ``lo`` first, those from ``hi`` on last."""
+    nr = rows.shape[0]
+    p = 0
+    while p < nr and rows[p] < lo:
+        p += 1
+    product(rows[:p], starts[:p], stops[:p], col, vptr, val, regular, t, x, out, scale)
+    for a in range(lo, hi, block):
+        b = min(a + block, hi)
+        sweep(a, b, off, t, x, out, scale, acc)
+        q = p
+        while q < nr and rows[q] < b:
+            q += 1
+        product(rows[p:q], starts[p:q], stops[p:q], col, vptr, val, regular, t, x, out,
+                scale)
+        p = q
+    product(rows[p:], starts[p:], stops[p:], col, vptr, val, regular, t, x, out, scale)
 
 
 @njit(cache=True)

@@ -128,3 +128,27 @@ def test_rebuilt_rows_leave_the_packed_copy_and_it_is_made_again():
         assert got.tobytes() == csr_only(op, f).tobytes()
         repacked |= st.extra.size == 0 and st.rest is not None
     assert repacked and st.rest[0].size >= packed  # made again, with the rows that left
+
+
+@pytest.mark.parametrize("block", [1, 97, 1000])
+def test_the_interleaved_product_is_the_two_passes(monkeypatch, block):
+    """The product sweeps a block of rows, then the other rows among them: with blocks
+    of one row, of a few lattice lines and of several planes (the sheet's mirror faces
+    put other rows before, inside and after the swept range), and after rows left."""
+    monkeypatch.setattr(stencil_rows, "BLOCK", block)
+    op, pos, vol, centre, surface = sheet_operator(True, n=(23, 21, 25))
+    f = field(pos)
+    st = op.stencil
+    alive = np.ones(len(pos), dtype=np.bool_)
+    alive[centre] = False
+    for step in range(2):
+        two = np.full(op.n_rows, np.nan)
+        st.swept(op, f, two, 0.37)
+        st.others(op, f, two, 0.37)
+        rows = np.flatnonzero(~st.flags)
+        assert rows[0] < st.lo and rows[-1] >= st.hi and np.any((rows > st.lo) & (rows < st.hi))
+        got = op.apply(f, np.full(op.n_rows, np.nan), 0.37)
+        assert got.tobytes() == two.tobytes() == csr_only(op, f, 0.37).tobytes()
+        rows = np.append(op.row(centre)[0], centre).astype(np.int64)  # then rows leave
+        op.rebuild_rows(rows, pos, vol, alive, np.zeros(rows.size, dtype=np.bool_))
+        assert st.extra.size
