@@ -25,9 +25,9 @@ the least traffic before the stencil rows).
 What the product costs without waiting for memory (``floor_ms``) is measured too: the same
 kernels, on the same rows, over windows small enough to stay in each core's L2 cache
 (:data:`SWEEP_WINDOW` rows of the sweep, :data:`ROWS_WINDOW` of the other rows, at three
-places each), called again and again; their time a row (sweep) and a nonzero (the other
-rows), over every row of the rank, is the time the product takes where every byte is
-already in cache. Where it is close to the conduction and above the bound, the product is
+places each), called again and again (the least of five times of 40 calls); their time a
+row (sweep) and a nonzero (the other rows), over every row of the rank, is the time the
+product takes where every byte is already in cache. Where it is close to the conduction and above the bound, the product is
 limited by its instructions, not by its memory traffic.
 
     source run/env.sh
@@ -95,14 +95,14 @@ def in_cache(op, x, out, scale, calls=40):
     t = op.template
 
     def per_call(f):  # this rank's own clock: the ranks' windows may differ in number
-        f()
+        f()  # the least of five: a floor, which a busy neighbour on the machine can only raise
         times = []
         for _ in range(5):
             start = time.perf_counter()
             for _ in range(calls):
                 f()
             times.append(time.perf_counter() - start)
-        return float(np.median(times)) / calls
+        return min(times) / calls
 
     swept = 0.0
     if st.hi > st.lo:

@@ -380,9 +380,10 @@ def conduction_section():
                 f"{r['conduction_ms'] / r['floor_ms']:.2f} times its in-cache time, while the "
                 f"traffic bound is {r['bound_ms'] / r['floor_ms']:.2f} times it: on these two "
                 f"cores, which share the socket's memory bandwidth, the product is limited by "
-                f"its instructions, not by its memory traffic, and the ratio to the traffic "
-                f"bound (the bar) is not met; every byte the sweep spares lowers the bound, not "
-                f"the time. Without the sweep the least traffic of the same rows (every "
+                f"its instructions, not by its memory traffic. With every byte in cache it "
+                f"would still take {r['floor_ms'] / r['bound_ms']:.1f} times the bound, so no "
+                f"change to its memory traffic can bring the ratio to the bar's 1.5 (not met); "
+                f"every byte the sweep spares lowers the bound, not the time. Without the sweep the least traffic of the same rows (every "
                 f"template row's columns read, as before the stencil rows) would allow "
                 f"{r['csr_bound_ms']:.1f} ms at this bandwidth: the conduction takes "
                 f"{r['conduction_ms'] / r['csr_bound_ms']:.2f} times that."]
