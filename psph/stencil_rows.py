@@ -71,7 +71,9 @@ class Stencil:
         self.off = np.zeros(0, dtype=np.int64)
         self.lo = self.hi = self.count = self.reach = 0
         self.acc = np.zeros(4 * STRIP)
-        self.rest, self.every, self.extra = None, None, np.zeros(0, dtype=np.int64)
+        self.rest, self.every = None, None
+        self._in_extra = np.zeros(n, dtype=np.bool_)  # the rows changed since the packing
+        self._extra, self._n_extra = np.zeros(0, dtype=np.int64), 0  # sorted list, its size
         self.dirty = True  # packed at the first product
         regular = np.flatnonzero(op.regular)
         if regular.size == 0 or op.template.size == 0:
@@ -103,7 +105,8 @@ class Stencil:
     def pack(self, op):
         """The other rows (not stencil rows) for the CSR product: a packed copy of their
         columns while there are stencil rows; none (the operator's arrays) otherwise."""
-        self.extra = np.zeros(0, dtype=np.int64)
+        self._in_extra[:] = False
+        self._extra, self._n_extra = np.zeros(0, dtype=np.int64), 0
         self.rest, self.every, self.dirty = None, None, False
         if self.hi == self.lo:  # every row by the operator's arrays
             self.every = np.arange(op.n_rows, dtype=np.int64)
@@ -122,9 +125,27 @@ class Stencil:
         at = np.minimum(np.searchsorted(packed, rows), packed.size - 1)
         mine = at[packed[at] == rows]
         stops[mine] = starts[mine]  # empty there; the extra rows overwrite them
-        self.extra = np.union1d(self.extra, packed[mine])
-        if self.extra.size > REPACK * packed.size:
+        self._add_extra(packed[mine])
+
+    def _add_extra(self, rows):
+        """``rows`` are read from the operator's arrays until the next packing, which is
+        due once they are :data:`REPACK` times the packed rows (a mask, not a growing
+        sorted union: 8.2 s of a 1.6M run's loop went to ``np.union1d`` here)."""
+        fresh = np.unique(rows[~self._in_extra[rows]])
+        if fresh.size:
+            self._in_extra[fresh] = True
+            self._n_extra += fresh.size
+            self._extra = None  # listed again when the product needs it
+        if self.rest is not None and self._n_extra > REPACK * self.rest[0].size:
             self.dirty = True  # packed again at the next product: the columns change now
+
+    @property
+    def extra(self) -> np.ndarray:
+        """The rows changed since the packing (sorted), which the product reads from the
+        operator's arrays."""
+        if self._extra is None:
+            self._extra = np.flatnonzero(self._in_extra)
+        return self._extra
 
     @property
     def rows(self) -> int:
@@ -141,7 +162,7 @@ class Stencil:
         leaving = rows[self.flags[rows]]
         self.count -= leaving.size
         self.flags[rows] = False
-        self.extra = np.union1d(self.extra, leaving)
+        self._add_extra(leaving)
         if self.count < MIN_ROWS or self.count < MIN_FILL * (self.hi - self.lo):
             self._span()
             self.dirty = True
@@ -160,7 +181,7 @@ class Stencil:
         rows, starts, stops, packed = self.rest
         interleaved(self.lo, self.hi, self.off, op.template, x, out, scale, self.acc, rows,
                     starts, stops, packed, op.vptr, op.val, op.regular, BLOCK)
-        self._extra(op, x, out, scale)
+        self._changed_rows(op, x, out, scale)
 
     def _check(self, op, x):
         t = op.template
@@ -188,14 +209,14 @@ class Stencil:
         rows, starts, stops, packed = self.rest
         product(rows, starts, stops, packed, op.vptr, op.val, op.regular, op.template, x,
                 out, scale)
-        self._extra(op, x, out, scale)
+        self._changed_rows(op, x, out, scale)
 
-    def _extra(self, op, x, out, scale):
+    def _changed_rows(self, op, x, out, scale):
         """The rows changed since the packed copy, from the operator's arrays."""
-        if self.extra.size:
-            product(self.extra, op.ptr[self.extra], op.end[self.extra],
-                    op.col.view(np.uint32), op.vptr, op.val, op.regular, op.template, x,
-                    out, scale)
+        extra = self.extra
+        if extra.size:
+            product(extra, op.ptr[extra], op.end[extra], op.col.view(np.uint32), op.vptr,
+                    op.val, op.regular, op.template, x, out, scale)
 
 
 @njit(cache=True)

@@ -23,9 +23,12 @@ def test_paraview_opens_the_series_and_counts_match(tmp_path):
                                     "numerics.scheme=PSE", "output.interval=10e-6"])
     psph.run(scene, world().split(world().rank), out=str(tmp_path / "o"))
     png = tmp_path / "last.png"
-    proc = subprocess.run(["xvfb-run", "-a", "pvbatch", str(ROOT / "run" / "paraview_check.py"),
-                           str(tmp_path / "o"), str(png)], capture_output=True, text=True,
-                          timeout=300)
+    for attempt in range(3):  # xvfb-run may hand over a display before Xvfb accepts on it
+        proc = subprocess.run(["xvfb-run", "-a", "pvbatch",
+                               str(ROOT / "run" / "paraview_check.py"), str(tmp_path / "o"),
+                               str(png)], capture_output=True, text=True, timeout=300)
+        if "bad X server connection" not in proc.stderr + proc.stdout:
+            break  # seen once in a loaded test run: the reading had passed, the window failed
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = [l for l in proc.stdout.splitlines() if l.startswith("t = ")]
     assert len(lines) == 5 and all(l.endswith(" ok") for l in lines)

@@ -130,6 +130,29 @@ def test_rebuilt_rows_leave_the_packed_copy_and_it_is_made_again():
     assert repacked and st.rest[0].size >= packed  # made again, with the rows that left
 
 
+def test_rows_that_leave_the_stencil_are_packed_once_they_are_many():
+    """Stencil rows that leave (materialised, 200 at a time, the range kept) are read
+    from the operator's arrays until they are REPACK times the packed rows; then the copy
+    is made again with them in it: the changed rows stay few, and the product exact."""
+    op, pos, vol, centre, surface = sheet_operator(True, n=(31, 29, 33))
+    f = field(pos)
+    op.apply(f, np.zeros(op.n_rows))
+    st = op.stencil
+    packed = st.rest[0].size
+    inner = np.flatnonzero(st.flags)[1:-1]  # the first and last stay: the range is kept
+    lo, hi = st.lo, st.hi
+    # 3000 rows leave: more than REPACK times the packed rows (1840 here), fewer than
+    # would stop the sweep (3359: half the range must stay stencil rows)
+    most = 0
+    for a in range(0, 3000, 200):
+        op.materialise(inner[a:a + 200])
+        most = max(most, st.extra.size)
+        assert op.apply(f, np.zeros(op.n_rows)).tobytes() == csr_only(op, f).tobytes()
+    assert (st.lo, st.hi) == (lo, hi)
+    assert packed < st.rest[0].size <= packed + 3000 - st.extra.size  # packed again
+    assert most <= stencil_rows.REPACK * packed + 200
+
+
 @pytest.mark.parametrize("block", [1, 97, 1000])
 def test_the_interleaved_product_is_the_two_passes(monkeypatch, block):
     """The product sweeps a block of rows, then the other rows among them: with blocks
