@@ -274,3 +274,38 @@ def test_the_validity_bar_can_fail():
     assert "before removal" in violations(too_hot, cfg)[0]
     assert "fell below 299" in violations(too_cold, cfg)[0]
     assert "not finite" in violations(broken, cfg)[0]
+
+
+@pytest.mark.parametrize("absorbers", ["exposed", "all_surface"])
+def test_the_absorbers_and_loss_lists_kept_from_the_changed_particles_are_the_full_ones(
+        absorbers):
+    """The laser's candidates (the column tops, or every surface particle), its label grid
+    and the loss lists are kept from the particles whose labels changed in a step; over a
+    drilling run (removal every few steps) they stay what a pass over every particle
+    gives, and the absorbed power is the same as after a full refresh, to the bit."""
+    cfg = config("laser_27k", "time.end=60e-6", f"effects.laser.absorbers={absorbers}")
+    case, sim = simulation(cfg, SELF)
+    laser = sim.effect("laser")
+    losses = [sim.effect("convection"), sim.effect("radiation")]
+    n = sim.particles.n_owned
+    nx, ny, _ = case.lattice.counts
+    removals = 0
+    while sim.t < cfg.time.end * (1 - 1e-9):
+        removals += sim.step()["n_removed"] > 0
+        surface = np.flatnonzero(labels.is_surface(case.label[:n]))
+        for loss in losses:
+            assert np.array_equal(loss.index, surface)
+            area, per_kelvin = loss._areas(surface)  # what a full refresh makes
+            assert loss.area.tobytes() == area.tobytes()
+            assert loss.per_kelvin.tobytes() == per_kelvin.tobytes()
+        if absorbers == "exposed":
+            tops = labels.column_tops(case.ijk, case.label, n, nx, ny)
+            assert np.array_equal(laser._tops.tops(), tops)
+        else:
+            assert np.array_equal(laser._surface.index, surface)
+        grid = labels.LabelGrid(laser.void.ijk).update(case.label)  # the void's labels
+        assert np.array_equal(laser.void.grid.grid, grid)
+    index, rate, power = laser.index.copy(), laser.rate.copy(), laser.power
+    laser.refresh()  # everything from the labels
+    assert np.array_equal(laser.index, index) and laser.rate.tobytes() == rate.tobytes()
+    assert laser.power == power and removals > 10

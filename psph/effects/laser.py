@@ -152,6 +152,7 @@ class Laser(Source):
         self.void = labels.VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel,
                                        ctx.workpiece.exterior_void)
         self._normal_z = np.full(n, np.nan)
+        self._tops = self._surface = None  # the absorbers' candidates, made at first use
         self.refresh()
 
     def state(self) -> dict:
@@ -180,20 +181,26 @@ class Laser(Source):
         ctx = self.context
         n = ctx.n_owned
         label = ctx.label
+        some = None if changed is None else np.flatnonzero(changed)
         if self.params.absorbers == "exposed":
-            nx, ny, _ = ctx.lattice.counts
-            rows = labels.column_tops(ctx.ijk, label, n, nx, ny)
+            if self._tops is None:
+                nx, ny, _ = ctx.lattice.counts
+                self._tops = labels.ColumnTops(ctx.ijk, n, nx, ny)
+            rows = self._tops.reset(label) if some is None else self._tops.update(label, some)
             rows = rows[labels.is_surface(label[rows])]
         else:
-            rows = np.flatnonzero(labels.is_surface(label[:n]))
-        if changed is None:
+            if self._surface is None:
+                self._surface = labels.SurfaceList(n)
+            rows = (self._surface.reset(label) if some is None
+                    else self._surface.update(label, changed, some))
+        if some is None:
             self._normal_z = np.full(n, np.nan)
         else:
-            self._normal_z[changed] = np.nan
-            self.touched |= changed
+            self._normal_z[some] = np.nan
+            self.touched[some] = True
         need = rows[np.isnan(self._normal_z[rows])]
-        if need.size:
-            self._normal_z[need] = self.normals(need)[:, 2]
+        if need.size or some is not None:  # the void's label grid follows every change
+            self._normal_z[need] = self.normals(need, some)[:, 2]
         nz = self._normal_z[rows]
         keep = nz > 0.0
         rows, nz = rows[keep], nz[keep]
@@ -204,13 +211,15 @@ class Laser(Source):
         self.rate = power / ctx.heat_capacity[rows]
         self.power = float(np.sum(power))
 
-    def normals(self, rows) -> np.ndarray:
-        """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
+    def normals(self, rows, changed=None) -> np.ndarray:
+        """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row
+        (``changed``: the only owned particles whose labels changed since the last call,
+        if known)."""
         ctx = self.context
         if self.params.normals == "labels":
             out = labels.normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
         else:
-            out = self.void(ctx.label, rows)
+            out = self.void(ctx.label, rows, changed, ctx.n_owned)
         if self.geometric is not None:  # a part's own surface: the mesh's normals
             mesh = ~self.touched[rows] & (np.abs(self.geometric[rows]).sum(axis=1) > 0)
             out[mesh, :3] = self.geometric[rows[mesh]]

@@ -28,14 +28,28 @@ class _SurfaceLoss(Source):
         n = context.n_owned
         self.initial_area = context.workpiece.surface_area(context.particles.gid[:n])
         self.initial = labels.is_surface(context.label[:n])  # the workpiece's own surface
+        self.surface = labels.SurfaceList(n)
         self.refresh()
 
     def refresh(self, changed=None):
+        """The live surface particles, their areas and ``A_i / (rho c_p V_i)``; after a
+        step's label changes (``changed``) only the changed particles' entries are made
+        (a gather over the whole surface from arrays over every particle cost 0.7 ms a
+        call at 1.6M)."""
         ctx = self.context
-        self.index = np.flatnonzero(labels.is_surface(ctx.label[: ctx.n_owned]))
-        area = self.initial_area[self.index]
-        self.area = np.where(self.initial[self.index], area, ctx.lattice.dx**2)
-        self.per_kelvin = self.area / ctx.heat_capacity[self.index]
+        if changed is None:
+            self.index = self.surface.reset(ctx.label)
+            self.area, self.per_kelvin = self._areas(self.index)
+        else:
+            self.index = self.surface.update(ctx.label, changed, np.flatnonzero(changed))
+            area, per_kelvin = self._areas(self.surface.added)
+            self.area = self.surface.splice(self.area, area)
+            self.per_kelvin = self.surface.splice(self.per_kelvin, per_kelvin)
+
+    def _areas(self, rows):
+        ctx = self.context
+        area = np.where(self.initial[rows], self.initial_area[rows], ctx.lattice.dx**2)
+        return area, area / ctx.heat_capacity[rows]
 
     def add_rate(self, temperature, t, out) -> float:
         flux = self.flux(temperature[self.index])
