@@ -143,8 +143,10 @@ def laser_section():
             ".venv/bin/python run/bench_laser.py --quick  # 27k and 203k once", "```", "",
             "Conduction (the product with template rows, and its halo) is most of the loop; "
             "removal (the candidate scan around the molten particles and the in-place rebuild of "
-            "their neighbours' rows) and the refresh of the laser's absorbers (column tops, void "
-            "normals) and of the loss lists take most of the rest.", ""]
+            "their neighbours' rows) is the largest of the rest; the refresh of the laser's "
+            "absorbers (column tops, void normals) and of the loss lists is kept from the "
+            "particles whose labels changed (`psph.labels.ColumnTops`, `SurfaceList`), so it "
+            "costs in proportion to them, not to the particles.", ""]
     return out
 
 
