@@ -240,17 +240,12 @@ def interleaved(lo, hi, off, t, x, out, scale, acc, rows, starts, stops, col, vp
     """The sweep over ``[lo, hi)`` and the CSR product of ``rows`` (sorted; their columns
     ``col[starts[n]:stops[n]]``), a block of ``block`` rows of the sweep, then the rows
     among them; the rows before ``lo`` first, those from ``hi`` on last."""
-    nr = rows.shape[0]
-    p = 0
-    while p < nr and rows[p] < lo:
-        p += 1
+    p = np.searchsorted(rows, lo)
     product(rows[:p], starts[:p], stops[:p], col, vptr, val, regular, t, x, out, scale)
     for a in range(lo, hi, block):
         b = min(a + block, hi)
         sweep(a, b, off, t, x, out, scale, acc)
-        q = p
-        while q < nr and rows[q] < b:
-            q += 1
+        q = np.searchsorted(rows, b)
         product(rows[p:q], starts[p:q], stops[p:q], col, vptr, val, regular, t, x, out,
                 scale)
         p = q

@@ -79,13 +79,6 @@ def traffic(op, particles, halo, swept=None) -> int:
             int(lengths[op.regular].sum()), int(lengths[swept].sum()))
 
 
-def _scatter(rows, values, n):
-    """``values`` (one a row of ``rows``) as an array over all ``n`` rows."""
-    full = np.zeros(n, dtype=values.dtype)
-    full[rows] = values
-    return full
-
-
 def in_cache(op, x, out, scale, calls=40):
     """This rank's product time with every byte in cache (see the module docstring): the
     sweep's time a row and the other rows' time a nonzero, each the median of three
@@ -114,17 +107,18 @@ def in_cache(op, x, out, scale, calls=40):
                                                st.acc)) / width)
         swept = float(np.median(each)) * (st.hi - st.lo)
     if st.rest is None:  # no stencil rows: every row by the operator's arrays
-        rows, starts, stops, col = st.every, op.ptr[:-1], op.end, op.col.view(np.uint32)
+        rows, col = st.every, op.col.view(np.uint32)
+        starts, stops = op.ptr[rows], op.end[rows]
     else:
         rows, starts, stops, col = st.rest
-        starts, stops = _scatter(rows, starts, op.n_rows), _scatter(rows, stops, op.n_rows)
-    lengths = (stops - starts)[rows]
+    lengths = stops - starts  # one a row of rows, as starts and stops are
     each = []
     for q in (1, 2, 3):
-        part = rows[max(0, (rows.size - ROWS_WINDOW) * q // 4):][:ROWS_WINDOW]
-        nnz = int(lengths[np.searchsorted(rows, part)].sum())
+        p = max(0, (rows.size - ROWS_WINDOW) * q // 4)
+        s = slice(p, p + ROWS_WINDOW)
+        nnz = int(lengths[s].sum())
         if nnz:
-            each.append(per_call(lambda: product(part, starts[part], stops[part], col, op.vptr,
+            each.append(per_call(lambda: product(rows[s], starts[s], stops[s], col, op.vptr,
                                                  op.val, op.regular, t, x, out, scale)) / nnz)
     total = int(lengths.sum())
     others = float(np.median(each)) * total if each else 0.0
