@@ -2,7 +2,7 @@
 
 SCENE is a scene file or the name of a built-in scene (``--list`` shows them); without
 one, the default scene runs: the seed's laser-drilling case at 27k particles.
-``python -m psph verify`` runs every closed-form verification case (:mod:`psph.verify`). Bad
+``python -m psph verify`` runs every closed-form verification case (:mod:`psph.studies.suite`). Bad
 input prints one line ``psph: error: ...`` and exits with status 2 on every rank,
 before anything is written; a watchdog failure exits with status 3 after writing what
 was computed.
@@ -80,7 +80,8 @@ def _overrides(args, config_class) -> list[str]:
 def _load(args):
     """The scene of the command line (from a checkpoint with ``--restart``), and the
     checkpoint to continue from (or None)."""
-    from psph import api, scene as scenes
+    from psph import api
+    from psph.config import scene as scenes
 
     if args.restart:
         if args.scene is not None or args.set or any(getattr(args, f) for f in FLAGS):
@@ -113,8 +114,8 @@ def _check_json_path(path) -> str | None:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["verify"]:  # the closed-form cases (psph/verify.py)
-        from psph import verify
+    if argv[:1] == ["verify"]:  # the closed-form cases (psph/studies/suite.py)
+        from psph.studies import suite as verify
 
         return verify.main(argv[1:])
     try:
@@ -124,7 +125,7 @@ def main(argv=None) -> int:
     else:
         early = None
     if args is not None and args.list:
-        from psph.scene import builtin_scenes
+        from psph.config.scene import builtin_scenes
 
         for name, path in builtin_scenes().items():
             print(f"{name:24s} {path}")
@@ -162,7 +163,7 @@ def main(argv=None) -> int:
         return _fail(comm, str(exc), EXIT_BAD_INPUT)
     except WatchdogError as exc:
         return _fail(comm, str(exc), EXIT_WATCHDOG)
-    except MemoryError:  # above the estimate (psph.memory): say so, and end every rank
+    except MemoryError:  # above the estimate (psph.numerics.memory): say so, and end every rank
         _fail(comm if comm.size == 1 else None,
               f"out of memory on rank {comm.rank} during the run of {scene.name}; use a "
               f"coarser dx, a smaller numerics.h_over_dx or more nodes", EXIT_BAD_INPUT)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from psph import scene as _scene
+from psph.config import scene as _scene
 from psph.errors import SceneError
 
 
@@ -35,11 +35,11 @@ def _config(scene, out):
 
 def run(scene, comm=None, keep_fields: bool = False, out: str | None = None,
         progress=False, observers=()) -> dict:
-    """Run a :class:`psph.scene.Scene` (or a bare case configuration).
+    """Run a :class:`psph.config.scene.Scene` (or a bare case configuration).
 
     ``out`` overrides the scene's output directory (``""`` writes nothing); ``progress``
     shows a progress bar on the root rank (None: only on a terminal); ``observers``:
-    more observers of the loop (:mod:`psph.driver`). Returns the case's result: for a
+    more observers of the loop (:mod:`psph.stepping.driver`). Returns the case's result: for a
     sheet ``{"summary", "series", "fields"}``, for the Gaussian pulse its result dict.
     """
     from psph.cases import run as run_case

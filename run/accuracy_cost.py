@@ -47,8 +47,8 @@ import sys
 import tempfile
 import time
 
-from psph.integrate import FIXED_STAGES
-from psph.schemes import SCHEMES  # import psph starts no MPI: the driver may import it
+from psph.numerics.integrate import FIXED_STAGES
+from psph.numerics.schemes import SCHEMES  # import psph starts no MPI: the driver may import it
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"

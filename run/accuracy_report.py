@@ -10,8 +10,8 @@ from collections import defaultdict
 
 from results_io import read_csv as _read  # run/, this module's own folder
 
-from psph.integrate import FIXED_STAGES
-from psph.schemes import SCHEMES
+from psph.numerics.integrate import FIXED_STAGES
+from psph.numerics.schemes import SCHEMES
 
 COLOURS = dict(zip(SCHEMES, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
                              "tab:brown")))

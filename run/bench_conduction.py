@@ -7,7 +7,7 @@ one operator product, what the run's ``conduction`` timer holds for Euler) is ti
 median over ``--repeats``, and so is a STREAM-like triad ``a = b + s c`` on every rank at
 once. The traffic the product needs at the least, per rank:
 
-- nothing a nonzero of a stencil row (``psph.stencil_rows``: a template row swept at
+- nothing a nonzero of a stencil row (``psph.numerics.stencil_rows``: a template row swept at
   fixed index offsets), 4 bytes (the column) a nonzero of another template row, whose
   weights stay in cache, and 12 (column and weight) a nonzero of any other row;
 - 8 (the result) a row, and 8 + 8 + 8 (its index, start and stop in the packed copy of
@@ -48,8 +48,8 @@ import psph
 from psph.parallel import world
 from bench_operator import timed, triad  # run/, this script's own folder
 from results_io import append_rows, machine
-from psph.csr import product
-from psph.stencil_rows import sweep
+from psph.numerics.csr import product
+from psph.numerics.stencil_rows import sweep
 
 SWEEP_WINDOW = 1024
 """Rows of the sweep timed in cache (the field it reads: about 37 lattice lines of them)."""

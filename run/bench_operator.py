@@ -10,7 +10,7 @@ per nonzero, 8 per row pointer, 8 per row written, and the field read once, 8 pe
 particle. The triad counts 24 bytes per element (STREAM's convention). The product is
 then timed again with template rows (``LaplacianOperator.use_template``, as the laser
 case runs it), where a bulk row streams only its column indices, or, a stencil row
-(``psph.stencil_rows``: at fixed index offsets), is swept without them.
+(``psph.numerics.stencil_rows``: at fixed index offsets), is swept without them.
 
     source run/env.sh
     .venv/bin/python run/bench_operator.py            # 1 rank
@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from psph.kernels import SUPPORT_FACTOR
-from psph.lattice import Lattice, centre_row
-from psph.neighbors import build_neighbor_list
-from psph.operator import assemble_operator, share_template
+from psph.numerics.kernels import SUPPORT_FACTOR
+from psph.numerics.lattice import Lattice, centre_row
+from psph.numerics.neighbours import build_neighbor_list
+from psph.numerics.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice, world
 from results_io import append_rows, machine  # run/, this script's own folder
 

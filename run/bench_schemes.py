@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT / "run"))
 from results_io import machine  # noqa: E402
 from seed_tables import SEED  # noqa: E402
 
-from psph.schemes import SCHEMES  # noqa: E402 - import psph starts no MPI
+from psph.numerics.schemes import SCHEMES  # noqa: E402 - import psph starts no MPI
 
 RESOLUTIONS = {"27k": "laser_27k", "203k": "laser_203k", "1.6M": "laser_1600k"}
 H_OVER_DX = 1.25

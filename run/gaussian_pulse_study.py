@@ -24,9 +24,9 @@ import sys
 import time
 
 from psph.cases.gaussian_pulse import GaussianPulse, run
-from psph.kernels import KERNELS
+from psph.numerics.kernels import KERNELS
 from psph.parallel import world
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 H_OVER_DX = (1.0, 1.25, 1.5)

@@ -25,7 +25,7 @@ import numpy as np
 
 from psph.config.pulse import GaussianPulse
 from psph.parallel import world
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from psph.studies.spectra import pulse_matrix, rightmost, spectral_radius
 
 SELF = world().split(world().rank)

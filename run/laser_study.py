@@ -28,7 +28,7 @@ import time
 
 import psph
 from psph.parallel import world
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from psph.studies.validity import validity
 from seed_tables import SEED  # run/, the script's own folder, is on sys.path
 

@@ -78,7 +78,7 @@ def main():
     out += ["", "## Energy balance of the 27k laser case (all effects on)", "",
             "The default coupling (`numerics.coupling = \"auto\"`) gives the cross pairs of BSH, "
             "PSE and FMFS rows one shared conductance, and every pair of RKPM, CSPM and ICSPM "
-            "rows the mean of its two rows' conductances (`psph/coupling.py`); `\"rows\"` is "
+            "rows the mean of its two rows' conductances (`psph/numerics/coupling.py`); `\"rows\"` is "
             "the seed's, each row its own scheme's weights.", "",
             "| interior / surface scheme | coupling (auto) | relative residual | with "
             "coupling = rows |", "|---|---|---|---|"]

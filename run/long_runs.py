@@ -42,7 +42,7 @@ from psph.studies.boundedness import ENERGY_RISE, LONG_TF, MAX_RISE, long_pulse,
 from psph.cases.gaussian_pulse import GaussianPulse
 from psph.parallel import world
 from psph.studies.validity import validity
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from results_io import read_csv
 from seed_tables import SEED
 
@@ -263,7 +263,7 @@ def markdown(pulses, lasers, elapsed, ranks) -> str:
             "sources alone give in one step; the energy ledger's relative residual "
             f"is below {ROUND_OFF:.0e} at the end, or changes by at most {RESIDUAL_GROWTH:.0%} of its "
             "value at half time over the second half of the run). The averaged conductances "
-            "of the corrected schemes (`numerics.coupling = \"auto\"`, `psph/coupling.py`) "
+            "of the corrected schemes (`numerics.coupling = \"auto\"`, `psph/numerics/coupling.py`) "
             "keep the residual at round-off; with each row its own weights "
             "(`coupling = \"rows\"`) it was 5e-3 to 5e-2, made while the gradients are "
             "steep and hardly changing afterwards.",

@@ -1,4 +1,4 @@
-"""Measure the peak memory of laser runs and fit the model of :mod:`psph.memory`.
+"""Measure the peak memory of laser runs and fit the model of :mod:`psph.numerics.memory`.
 
     source run/env.sh
     .venv/bin/python run/memory_model.py [--quick]     # about 3 minutes
@@ -7,7 +7,7 @@ Runs each scene for three steps in a fresh ``mpirun`` (the peak resident set is 
 process's high-water mark), on 1 and 2 ranks, at several ``h/dx``, and reads every
 rank's peak from the run summary. Fits ``peak = base + n_local (a + b neighbours)`` per
 rank by least squares (``n_local``: the busiest rank's particles, owned and ghost, as
-:func:`psph.memory.slab_particles` counts them), prints the fit against the shipped
+:func:`psph.numerics.memory.slab_particles` counts them), prints the fit against the shipped
 coefficients, and appends every measurement, with the machine's CPU model, to
 ``docs/results/memory_model.csv`` (``run/performance_report.py`` puts it in
 ``docs/performance.md``).
@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from psph import memory
-from psph.scene import load
+from psph.numerics import memory
+from psph.config.scene import load
 from results_io import append_rows, machine  # run/, this script's own folder
 
 ROOT = Path(__file__).resolve().parent.parent

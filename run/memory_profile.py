@@ -6,7 +6,7 @@ the first steps, and the arrays that stay (issue 13, section 3).
     mpirun -n 2 .venv/bin/python run/memory_profile.py laser_203k --steps 20
 
 A thread samples each rank's resident set (``/proc/self/statm``) every 20 ms; the set-up
-stages (:mod:`psph.setup`) and the steps are marked as they end, with the largest
+stages (:mod:`psph.stepping.discretisation`) and the steps are marked as they end, with the largest
 resident set since the previous mark. After the steps, the arrays the run keeps are
 listed by owner (the operator's, the particles', the integrator's, ...) from their
 ``nbytes``. Writes ``docs/results/memory_profile.csv`` (stages) and
@@ -65,8 +65,9 @@ class Sampler:
 
 
 def instrument(sampler):
-    """Mark the end of each set-up stage (wrapping the functions :mod:`psph.setup` calls)."""
-    from psph import setup, spectrum
+    """Mark the end of each set-up stage (wrapping the functions :mod:`psph.stepping.discretisation` calls)."""
+    from psph.stepping import discretisation as setup
+    from psph.numerics import spectrum
 
     for name in STAGES:
         f = getattr(setup, name)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from results_io import read_csv  # run/, this script's own folder
 
-from psph import memory
+from psph.numerics import memory
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"
@@ -145,7 +145,7 @@ def laser_section():
             "removal (the candidate scan around the molten particles and the in-place rebuild of "
             "their neighbours' rows) is the largest of the rest; the refresh of the laser's "
             "absorbers (column tops, void normals) and of the loss lists is kept from the "
-            "particles whose labels changed (`psph.labels.ColumnTops`, `SurfaceList`), so it "
+            "particles whose labels changed (`psph.physics.absorbers.ColumnTops`, `SurfaceList`), so it "
             "costs in proportion to them, not to the particles.", ""]
     return out
 
@@ -157,7 +157,7 @@ def memory_section():
     if not rows:
         return out + missing(".venv/bin/python run/memory_model.py")
     out += [f"Before it allocates, the set-up estimates the peak memory of the busiest rank "
-            f"(`psph/memory.py`): {memory.PROCESS_BASE / 1e9:.2f} GB a process, plus "
+            f"(`psph/numerics/memory.py`): {memory.PROCESS_BASE / 1e9:.2f} GB a process, plus "
             f"{memory.PER_PARTICLE:.0f} B a particle and {memory.PER_NEIGHBOUR:.0f} B a "
             "neighbour of each of its particles, owned and ghost, where the bulk rows are "
             f"template rows that store no weights ({memory.PER_NEIGHBOUR_STORED:.0f} B where "
@@ -213,7 +213,7 @@ def memory_profile_section():
                 "assembly left); the template rows, the bulk, read theirs from the template "
                 "row, and the set-up assembles only the rows whose geometry differs from the "
                 "template row's, plus a sample of the others that must match it "
-                "(`psph/template_rows.py`)."]
+                "(`psph/numerics/template_rows.py`)."]
     return out + [""]
 
 
@@ -246,7 +246,7 @@ def template_paragraph():
             "the centre row's weights, to 1e-12, and the product reads them from that one row, "
             "which stays in cache, streaming 4 bytes a nonzero instead of 12; on the box's "
             "lattice most of them are stencil rows, swept along the local index at fixed "
-            "offsets without even their columns (`psph/stencil_rows.py`). They store no "
+            "offsets without even their columns (`psph/numerics/stencil_rows.py`). They store no "
             "weights of their own. A rebuilt or re-coupled row leaves the template (and gets "
             "storage); a test checks that the template changes no label and no "
             "temperature by more than 1e-11 over a whole 27k run (`tests/test_sheet.py`). "
@@ -373,7 +373,7 @@ def conduction_section():
         out += ["", f"*In cache* is the same product with no wait for memory: its kernels timed "
                 f"over windows of rows that stay in each core's L2 cache, called again and again, "
                 f"per row (the sweep) and per nonzero (the other rows), over every row. At 1.6M "
-                f"the sweep of the stencil rows (`psph/stencil_rows.py`) takes "
+                f"the sweep of the stencil rows (`psph/numerics/stencil_rows.py`) takes "
                 f"{r['sweep_ms']:.1f} ms, and {r['floor_sweep_ms']:.1f} ms in cache: it is "
                 f"limited by its instructions (three operations a nonzero, vectorised across "
                 f"rows, the CSR product's order kept so that it gives the same bits), and moves "

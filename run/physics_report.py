@@ -94,7 +94,7 @@ def coupling_section():
     out = ["## 1. Energy-exact coupling of row schemes", "",
            "`numerics.coupling = \"auto\"` (the default) gives every pair of rows that use "
            "different schemes one shared conductance, the pair scheme's weight (PSE for the "
-           "default FMFS/PSE; `psph/coupling.py`), so `sum_i V_i lap T_i = 0` for every "
+           "default FMFS/PSE; `psph/numerics/coupling.py`), so `sum_i V_i lap T_i = 0` for every "
            "field: the pair contributions cancel. It is kept on every rank (the rows' sets "
            "travel through the halo) and through removal (the rows that list a particle "
            "that changed set are re-coupled after every step) and restart (bit for bit). "
@@ -346,7 +346,7 @@ def cost_section():
 
 MODELS = """## 2. The models
 
-**Enthalpy** (`[effects.enthalpy]`, `psph/thermo.py`). The state of a particle is its
+**Enthalpy** (`[effects.enthalpy]`, `psph/physics/thermo.py`). The state of a particle is its
 enthalpy in temperature units, `u = T_0 + (H(T) - H(T_0)) / c_ref`, with
 `H(T) = int_{T_0}^T c(s) ds + L_f f(T) + L_v [T >= T_v]`; `f` rises linearly from the
 solidus to the liquidus (a step when they coincide), `L_v` is taken at the boiling
@@ -360,7 +360,7 @@ range relative to the reference. Why this method: the enthalpy form conserves en
 exactly through any phase change (no front tracking, no apparent-heat-capacity spike to
 resolve in time), and the Kirchhoff form keeps the one assembled operator.
 
-**Removal** (`[effects.removal] model`, `psph/effects/removal.py`):
+**Removal** (`[effects.removal] model`, `psph/physics/effects/removal.py`):
 
 - `threshold` (the seed's): a particle leaves at `T >= T_m` (through `T(u)` with an
   enthalpy) and takes all its energy;

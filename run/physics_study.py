@@ -94,7 +94,7 @@ def from_run(out_dir, model, size, window):
     import csv
     import json
 
-    from psph.scene import from_data
+    from psph.config.scene import from_data
 
     out = pathlib.Path(out_dir)
     cfg = from_data(json.loads((out / "scene.json").read_text())).config

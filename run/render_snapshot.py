@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from psph import labels as lab
+
 from psph.geometry import workpiece
 from psph.io.hdf5 import read_snapshot
-from psph.scene import from_data
+from psph.config.scene import from_data
 
 LABEL_COLOURS = {0: "#c0392b", 1: "#f5f5f5", 2: "#f39c12"}  # interior, wall, surface
 

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 import psph
-from psph.labels import REMOVED
+from psph.geometry.labels import REMOVED
 from psph.parallel import world
 from results_io import append_rows, machine  # run/, this script's own folder
 

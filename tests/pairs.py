@@ -1,9 +1,9 @@
 """The neighbour pairs by brute force (a k-d tree and the same arithmetic and cut-off as
-:mod:`psph.neighbors`): the reference the neighbour-list tests compare with."""
+:mod:`psph.numerics.neighbours`): the reference the neighbour-list tests compare with."""
 
 from scipy.spatial import cKDTree
 
-from psph.neighbors import PAIR_MARGIN
+from psph.numerics.neighbours import PAIR_MARGIN
 
 
 def reference_pairs(pos, rows, radius):

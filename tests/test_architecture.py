@@ -19,10 +19,11 @@ PACKAGE = ROOT / "psph"
 MAX_LINES = 450
 
 
-def modules() -> dict[str, Path]:
+def modules(root: Path = ROOT) -> dict[str, Path]:
+    """Dotted name -> file of every module of the ``psph`` package under ``root``."""
     out = {}
-    for path in sorted(PACKAGE.rglob("*.py")):
-        parts = path.relative_to(ROOT).with_suffix("").parts
+    for path in sorted((root / "psph").rglob("*.py")):
+        parts = path.relative_to(root).with_suffix("").parts
         if parts[-1] == "__init__":
             parts = parts[:-1]
         out[".".join(parts)] = path
@@ -49,8 +50,8 @@ def imports(path: Path, name: str, known) -> set[str]:
     return {m for m in out if m in known and m != name}
 
 
-def graph():
-    known = modules()
+def graph(root: Path = ROOT):
+    known = modules(root)
     return {name: imports(path, name, known) for name, path in known.items()}
 
 
@@ -99,6 +100,12 @@ def test_a_circle_would_be_found():
     assert cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
 
 
+def test_at_most_eight_modules_at_the_top_of_the_package():
+    top = sorted(p.name for p in PACKAGE.glob("*.py"))
+    assert "__init__.py" in top and "__main__.py" in top
+    assert len(top) <= 8, top
+
+
 def test_no_module_is_longer_than_450_lines():
     long = {name: len(path.read_text().splitlines()) for name, path in modules().items()}
     assert {k: v for k, v in long.items() if v > MAX_LINES} == {}
@@ -120,7 +127,7 @@ def test_mpi_and_hdf5_stay_behind_their_seam():
 
 
 def test_import_psph_starts_no_mpi():
-    code = ("import psph, sys; import psph.scene, psph.config, psph.schemes, psph.integrate; "
+    code = ("import psph, sys; import psph.config.scene, psph.config, psph.numerics.schemes, psph.numerics.integrate; "
             "assert 'mpi4py.MPI' not in sys.modules and 'mpi4py' not in sys.modules; "
             "assert 'h5py' not in sys.modules")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

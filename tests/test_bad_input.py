@@ -289,7 +289,7 @@ def test_every_kind_exits_2_on_every_rank_in_process(tmp_path_factory, comm):
 def numeric_keys():
     """``(case, dotted key)`` of every float key of every case and effect."""
     from psph import config
-    from psph.effects.base import parameter_classes
+    from psph.config.effects.schemas import schemas
 
     out = []
     for case, cls in config.cases().items():
@@ -299,7 +299,7 @@ def numeric_keys():
                 hints = typing.get_type_hints(section)
                 out += [(case, f"{f.name}.{g.name}") for g in dataclasses.fields(section)
                         if hints[g.name] is float]
-    for name, params in parameter_classes().items():
+    for name, params in schemas().items():
         hints = typing.get_type_hints(params)
         out += [("sheet", f"effects.{name}.{g.name}") for g in dataclasses.fields(params)
                 if hints[g.name] is float]

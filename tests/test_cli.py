@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from psph import scene
+from psph.config import scene
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",

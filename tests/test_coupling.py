@@ -1,4 +1,4 @@
-"""The averaged conductances (``numerics.coupling = "average"``, psph/coupling.py) as an
+"""The averaged conductances (``numerics.coupling = "average"``, psph/numerics/coupling.py) as an
 operator invariant, their choice by ``"auto"``, and their exchange on three ranks (a
 middle rank with two peers, whose ghost blocks do not start at the first ghost)."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from psph import coupling
+from psph.numerics import coupling
 from psph.config.sheet import SheetNumerics
 from psph.parallel import world
 from psph.studies.verification import config, only, simulation

@@ -5,7 +5,7 @@ update that keeps per-particle state), when a scene names them, then the scene s
 knows their tables, the run heats exactly as the source says (the energy ledger closes
 to round-off), their state goes through a checkpoint, and a restart from it gives the
 unbroken run's fields and time series bit for bit. Only ``psph`` (the public API) and
-``psph.effects.base`` are used.
+``psph.physics.effects.base`` are used.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import psph
-from psph.effects.base import Source, Update, register, unregister
+from psph.physics.effects.base import Source, Update, register, unregister
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,7 @@ class Heater(Source):
 
     name = "heater"
     Params = HeaterParams
+    order = 15  # a source: after the laser (10), before the losses (20, 30)
     ledger = "absorbed"
     reads = ("position",)
 
@@ -71,6 +72,7 @@ class Dose(Update):
 
     name = "dose"
     Params = DoseParams
+    order = 60  # an update: after the removal (50)
     reads = ("temperature",)
 
     def __init__(self, params, context):
@@ -109,6 +111,31 @@ def registered():
     unregister("dose")
 
 
+BUILT_IN_ORDER = ["enthalpy", "laser", "convection", "radiation", "fixed_temperature", "removal"]
+
+
+def test_effects_apply_in_their_declared_order_not_the_order_of_registration():
+    """Registered the other way round, the two plug-ins still apply by their ``order``;
+    the built-in ones apply state, sources, losses, then updates, whatever module is
+    imported first (a fresh interpreter imports the removal model before the others)."""
+    from psph.physics.effects.base import registry
+    unregister("heater")
+    unregister("dose")
+    register(Dose)
+    register(Heater)
+    order = list(registry())
+    assert order == BUILT_IN_ORDER[:2] + ["heater"] + BUILT_IN_ORDER[2:] + ["dose"]
+    code = ("import psph.physics.effects.removal, psph.physics.effects.laser; "
+            "from psph.physics.effects.base import registry; "
+            "from psph.config.effects.schemas import schemas; "
+            "print(','.join(registry())); print(','.join(schemas()))")
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout.split()
+    assert out == [",".join(BUILT_IN_ORDER)] * 2
+
+
 SCENE = """schema_version = 1
 case = "sheet"
 [domain]
@@ -142,7 +169,7 @@ def test_a_new_effect_runs_through_a_scene_and_its_checkpoint(tmp_path):
     scene = psph.load(str(scene_file(tmp_path, out)))
     unbroken = psph.run(scene, keep_fields=True)
     s, f = unbroken["summary"], unbroken["fields"]
-    assert s["effects"] == ["heater", "dose"] and s["steps"] > 80
+    assert s["effects"] == ["heater", "dose"] and s["steps"] > 80  # their declared order
     # the source heats as declared: with PSE everywhere the ledger closes to round-off
     e = s["energy"]
     assert e["absorbed"] > 0 and e["relative_residual"] < 1e-12

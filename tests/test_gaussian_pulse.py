@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from psph.cases.gaussian_pulse import GaussianPulse, exact, run
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 
 _results = {}
 

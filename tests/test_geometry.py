@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from psph import labels
+from psph.geometry import labels
 from psph.geometry import mesh as meshes
 from psph.geometry.primitives import Part, box_corners, icosphere
 from psph.geometry.solid import Solid
-from psph.lattice import Lattice
+from psph.numerics.lattice import Lattice
 
 ROOT = Path(__file__).resolve().parent.parent
 BLADE = ROOT / "run" / "parts" / "drill_blade.toml"
@@ -100,7 +100,7 @@ def test_a_float32_binary_stl_gives_the_ascii_file_s_particles(tmp_path):
 def test_sampled_areas_add_up_to_the_mesh():
     """The blade (curved, tilted): every bit of the surface finds a particle, every
     boundary particle gets some of it, and the areas add up to the mesh's to round-off."""
-    from psph import scene
+    from psph.config import scene
 
     cfg = scene.load(str(BLADE)).config
     solid = cfg.domain.solid()
@@ -163,9 +163,9 @@ def test_a_box_read_as_a_mesh_cools_like_the_box(tmp_path, comm):
     positions differ by an ulp; measured 2e-16 relative)."""
     import meshio
 
-    from psph import scene
+    from psph.config import scene
     from psph.cases import base
-    from psph.effects.fixed_temperature import FixedTemperatureParams
+    from psph.config.effects.fixed_temperature import FixedTemperatureParams
     from psph.studies.verification import only
 
     corners = box_corners((0, 0, 0), (0.05, 0.04, 0.03))  # mm
@@ -194,7 +194,7 @@ def test_the_example_part_is_drilled_with_its_energy_closed(comm):
     """The blade, tilted 20 degrees, under the seed's beam: the hole goes through, the
     beam is absorbed on the tilted face, and the ledger closes to round-off (measured
     1.9e-16)."""
-    from psph import scene
+    from psph.config import scene
     from psph.cases import base
 
     cfg = scene.load(str(BLADE), ["time.end=40e-6", "effects.laser.end=40e-6",
@@ -210,7 +210,7 @@ def test_the_example_part_is_drilled_with_its_energy_closed(comm):
 def test_the_shipped_part_scenes_set_up(path, comm):
     """Every scene under run/parts/ reads its part and sets up; its particles are the
     part's nodes and its template rows the bulk."""
-    from psph import scene
+    from psph.config import scene
     from psph.cases import base
 
     case, sim = base.prepare(scene.load(str(path), ['output.dir=""']).config, comm)
@@ -264,7 +264,7 @@ def test_the_vertical_edges_of_a_diamond_are_kept():
 def test_a_mesh_given_with_set_is_found_from_the_working_directory(tmp_path, monkeypatch):
     import shutil
 
-    from psph import scene
+    from psph.config import scene
 
     shutil.copy(ROOT / "run" / "parts" / "blade.stl", tmp_path / "part.stl")
     monkeypatch.chdir(tmp_path)
@@ -277,7 +277,7 @@ def test_a_mesh_given_with_set_is_found_from_the_working_directory(tmp_path, mon
 def test_a_ring_without_a_beam_reports_a_finite_removed_volume(comm):
     """The beam's axis misses a ring: the report's cylinder takes the part's height."""
     from psph.cases import base
-    from psph.effects.fixed_temperature import FixedTemperatureParams
+    from psph.config.effects.fixed_temperature import FixedTemperatureParams
     from psph.studies.curved import sphere_config
     from psph.studies.verification import only
 
@@ -294,7 +294,7 @@ def test_a_ring_without_a_beam_reports_a_finite_removed_volume(comm):
 def test_the_memory_estimate_counts_a_part_s_busiest_slab():
     """A sphere on 3 ranks: the middle slab holds more than a third; the estimate's
     count per slab (owned and ghost planes) is the exact count of its planes."""
-    from psph import memory
+    from psph.numerics import memory
     from psph.parallel.decomposition import SlabDecomposition
 
     solid = Solid.from_parts((Part("sphere", centre=(0.0, 0.0, 0.0), radius=30e-6),))

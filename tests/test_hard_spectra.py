@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 from psph.config.pulse import GaussianPulse
-from psph.coupling import AVERAGE_GROWS
-from psph.kernels import KERNELS as _KERNELS
+from psph.numerics.coupling import AVERAGE_GROWS
+from psph.numerics.kernels import KERNELS as _KERNELS
 from psph.parallel import world
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from psph.studies.spectra import pulse_matrix, rightmost
 from psph.studies.verification import config, only, simulation
 

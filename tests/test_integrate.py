@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from psph.integrate import RKC, diffusion_time_step, make_integrator, plan_steps
+from psph.numerics.integrate import RKC, diffusion_time_step, make_integrator, plan_steps
 
 
 def test_last_step_lands_on_the_end_time():

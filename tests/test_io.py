@@ -19,7 +19,7 @@ import pytest
 import psph
 from psph.io import hdf5
 from psph.io.hdf5 import read_snapshot
-from psph.labels import REMOVED
+from psph.geometry.labels import REMOVED
 from psph.parallel import world
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from psph import kernels
+from psph.numerics import kernels
 
 KERNELS = list(kernels.KERNELS)
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from psph.lattice import Lattice
+from psph.numerics.lattice import Lattice
 
 
 def test_counts_are_length_over_dx_plus_one():

@@ -19,7 +19,7 @@ import pytest
 from psph.cases import run as run_case
 from psph.config.pulse import GaussianPulse
 from psph.parallel import world
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from psph.studies import validity
 from psph.studies.boundedness import long_pulse, violations
 from psph.studies.verification import config

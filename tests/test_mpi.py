@@ -5,10 +5,10 @@ import pytest
 from pairs import reference_pairs
 
 from psph.cases.gaussian_pulse import GaussianPulse, run
-from psph.lattice import Lattice
-from psph.neighbors import build_lattice_neighbor_list, build_neighbor_list
+from psph.numerics.lattice import Lattice
+from psph.numerics.neighbours import build_lattice_neighbor_list, build_neighbor_list
 from psph.parallel import distribute_lattice
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 
 pytestmark = pytest.mark.mpi
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from pairs import reference_pairs
 
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
+from psph.numerics.lattice import Lattice
+from psph.numerics.neighbours import build_neighbor_list
 
 
 def check(pos, n_rows, radius):
@@ -54,7 +54,7 @@ def test_pairs_at_the_support_radius_do_not_depend_on_the_cell_origin():
     whether r < 2h, but it must decide the same way whatever the cell grid's origin
     (i.e. whatever slab of the lattice a rank holds). This once failed: the pair landed
     two cells apart for some origins and was silently missed."""
-    from psph.lattice import Lattice
+    from psph.numerics.lattice import Lattice
 
     lattice = Lattice((0.0, 0.0, 0.0), (100e-6, 200e-6, 150e-6), 5e-6)
     positions, gid, _ = lattice.generate()
@@ -95,7 +95,7 @@ def test_every_bulk_row_of_a_lattice_has_the_same_neighbours():
 def test_the_lattice_search_gives_the_cell_search_lists(jitter, h_over_dx):
     """The same pairs in the same (gid) order, also at the support radius (h = dx: the
     pairs at exactly 2 dx are left out by both) and with a jittered lattice."""
-    from psph.neighbors import build_lattice_neighbor_list
+    from psph.numerics.neighbours import build_lattice_neighbor_list
 
     lat = Lattice((0.0, 0.0, 0.0), (1.0, 1.2, 0.8), 0.1, jitter=jitter, seed=5)
     pos, gid, _ = lat.generate()

@@ -8,10 +8,10 @@ assembly, quadratic fields are reproduced at the faces, and no mode grows.
 import numpy as np
 import pytest
 
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
-from psph.operator import assemble_operator
-from psph.schemes.stability import interior_symbol, pse_blend
+from psph.numerics.lattice import Lattice
+from psph.numerics.neighbours import build_neighbor_list
+from psph.numerics.operator import assemble_operator
+from psph.numerics.schemes.stability import interior_symbol, pse_blend
 
 DX = 1.0
 

@@ -49,7 +49,7 @@ def test_the_wheel_contains_the_built_in_scenes(wheel):
     assert {f"psph/scenes/{s}" for s in SCENES} <= set(names)
     materials = sorted(p.name for p in (ROOT / "psph" / "materials").glob("*.toml"))
     assert len(materials) >= 2 and {f"psph/materials/{m}" for m in materials} <= set(names)
-    assert "psph/config/sheet.py" in names and "psph/effects/base.py" in names
+    assert "psph/config/sheet.py" in names and "psph/physics/effects/base.py" in names
     assert not any(n.startswith(("tests/", "run/")) for n in names)
 
 

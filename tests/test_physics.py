@@ -13,12 +13,13 @@ import json
 import numpy as np
 import pytest
 
-from psph import labels, verify
+from psph.geometry import labels
+from psph.studies import suite as verify
 from psph.cases import run as run_case
 from psph.config.material import Material, builtin_materials, read_material
 from psph.parallel import world
 from psph.studies.verification import config, only, simulation
-from psph.thermo import Thermo
+from psph.physics.thermo import Thermo
 
 SELF = world().split(world().rank)
 LATENT = ("material.solidus_temperature=1658", "material.liquidus_temperature=1723",

@@ -4,7 +4,7 @@ import logging
 from types import SimpleNamespace
 
 from psph.log import logger
-from psph.progress import ProgressBar
+from psph.stepping.progress import ProgressBar
 
 
 def test_progress_bar_only_on_root_and_on_a_terminal(capsys):

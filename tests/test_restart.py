@@ -99,7 +99,7 @@ def test_restart_after_sigkill_is_bitwise_identical(tmp_path):
 def checkpointed(cfg, solo, case, sim, tmp_path):
     """``(case, simulation)`` of ``cfg`` restored from a checkpoint of ``sim`` (in process)."""
     from psph.io import checkpoint
-    from psph.scene import to_data
+    from psph.config.scene import to_data
     from psph.studies.verification import simulation
 
     path = checkpoint.write_checkpoint(tmp_path, solo, sim.step_index,
@@ -115,7 +115,7 @@ def checkpointed(cfg, solo, case, sim, tmp_path):
 def test_a_restored_operator_equals_the_unbroken_one_with_one_sided_walls(tmp_path):
     """In process: the rows that a restore rebuilds get the same scheme as in the unbroken
     run, including the one-sided wall rows of CSPM (surface scheme) next to the hole."""
-    from psph import labels
+    from psph.geometry import labels
     from psph.parallel import world
     from psph.studies.verification import config, only, simulation
 
@@ -160,7 +160,7 @@ def test_a_restart_of_the_drilling_physics_is_bitwise(tmp_path, scheme):
     """In process: the pair coupling's re-coupled rows (FMFS) or the averaged
     conductances (RKPM), the enthalpy and the vaporisation model's passed-on excess come
     back from a checkpoint bit for bit."""
-    from psph import labels
+    from psph.geometry import labels
     from psph.parallel import world
     from psph.studies.verification import config, simulation
 

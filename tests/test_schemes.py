@@ -13,11 +13,11 @@ the size of the terms that must cancel.
 import numpy as np
 import pytest
 
-from psph import kernels
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
-from psph.operator import assemble_operator
-from psph.schemes import SCHEMES
+from psph.numerics import kernels
+from psph.numerics.lattice import Lattice
+from psph.numerics.neighbours import build_neighbor_list
+from psph.numerics.operator import assemble_operator
+from psph.numerics.schemes import SCHEMES
 
 EXACT, NO, CLOSE = "exact", "no", "close"
 # scheme: (constant, linear jittered, quadratic regular, quadratic jittered)

@@ -9,11 +9,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from psph import effects, labels
+from psph.physics import effects
+from psph.geometry import labels
+from psph.physics.normals import LabelGrid
+from psph.physics.absorbers import column_tops
 from psph.cases import run as run_case
 from psph.config.effects import Effects
 from psph.errors import SetupError, WatchdogError
-from psph.neighbors import PAIR_MARGIN
+from psph.numerics.neighbours import PAIR_MARGIN
 from psph.parallel import world
 from psph.studies import verification
 from psph.studies.verification import config, only, simulation
@@ -68,7 +71,7 @@ def test_pair_coupling_conserves_energy_with_removal(scheme, surface):
     s = run_case(cfg, SELF)["summary"]
     assert s["coupling"] == "pairs"  # "auto" for these schemes
     assert s["labels"]["removed"] > 250  # the hole is open: rows were rebuilt and re-coupled
-    # measured 4.9e-16 to 2.8e-15 (psph/coupling.py): round-off of 26 steps of sums over
+    # measured 4.9e-16 to 2.8e-15 (psph/numerics/coupling.py): round-off of 26 steps of sums over
     # 27k particles; the rows' own coupling leaks 1.4e-4 to 4.5e-4 here
     assert s["energy"]["relative_residual"] < 1e-14
 
@@ -246,7 +249,7 @@ def test_template_rows_change_the_speed_not_the_result():
     without = run_case(config("laser_27k", "numerics.template=false"), SELF, keep_fields=True)
     s = with_template["summary"]
     # measured 9154 of 26691 (34%): the rows within 2h of a face or the hole have cross
-    # pairs (psph/coupling.py), the rest of the bulk shares the template
+    # pairs (psph/numerics/coupling.py), the rest of the bulk shares the template
     assert s["template_rows"] > 0.3 * s["particles"] and without["summary"]["template_rows"] == 0
     assert s["labels"]["removed"] > 500
     a, b = with_template["fields"], without["fields"]
@@ -299,11 +302,11 @@ def test_the_absorbers_and_loss_lists_kept_from_the_changed_particles_are_the_fu
             assert loss.area.tobytes() == area.tobytes()
             assert loss.per_kelvin.tobytes() == per_kelvin.tobytes()
         if absorbers == "exposed":
-            tops = labels.column_tops(case.ijk, case.label, n, nx, ny)
+            tops = column_tops(case.ijk, case.label, n, nx, ny)
             assert np.array_equal(laser._tops.tops(), tops)
         else:
             assert np.array_equal(laser._surface.index, surface)
-        grid = labels.LabelGrid(laser.void.ijk).update(case.label)  # the void's labels
+        grid = LabelGrid(laser.void.ijk).update(case.label)  # the void's labels
         assert np.array_equal(laser.void.grid.grid, grid)
     index, rate, power = laser.index.copy(), laser.rate.copy(), laser.power
     laser.refresh()  # everything from the labels

@@ -15,7 +15,7 @@ from scipy.sparse.linalg import eigs
 
 from psph.cases import run as run_case
 from psph.errors import SetupError, WatchdogError
-from psph.lattice import hash_uniform
+from psph.numerics.lattice import hash_uniform
 from psph.parallel import world
 from psph.studies.verification import config, only
 from psph.studies.verification import simulation as setup

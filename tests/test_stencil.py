@@ -7,8 +7,8 @@ template, and after a new template; on a jittered cloud no row is a stencil row.
 import numpy as np
 import pytest
 
-from psph import stencil_rows
-from psph.csr import product
+from psph.numerics import stencil_rows
+from psph.numerics.csr import product
 from test_template import lattice_operator, plain, sheet_operator
 
 

@@ -12,11 +12,11 @@ import copy
 import numpy as np
 import pytest
 
-from psph import template_rows
-from psph.coupling import row_sets
-from psph.lattice import Lattice
-from psph.neighbors import build_neighbor_list
-from psph.operator import TEMPLATE_TOLERANCE, assemble_operator
+from psph.numerics import template_rows
+from psph.numerics.coupling import row_sets
+from psph.numerics.lattice import Lattice
+from psph.numerics.neighbours import build_neighbor_list
+from psph.numerics.operator import TEMPLATE_TOLERANCE, assemble_operator
 from psph.parallel import world
 
 SELF = world().split(world().rank)

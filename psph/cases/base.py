@@ -3,8 +3,8 @@
 A case (:class:`Case`) says only what differs between problems: its plan for the
 set-up (the lattice, which rows are fixed or get the surface scheme), its initial
 field, its effects and checks, what a step reports, and what the run returns. The rest
-is shared: :func:`psph.setup.build`, :class:`psph.simulation.Simulation` and
-:func:`psph.driver.run_loop`. A case is also an observer of its own loop (its
+is shared: :func:`psph.stepping.discretisation.build`, :class:`psph.stepping.simulation.Simulation` and
+:func:`psph.stepping.driver.run_loop`. A case is also an observer of its own loop (its
 ``finish`` computes the result), and a checkpoint component (``state`` /
 ``restore``).
 
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from psph.driver import run_loop
+from psph.stepping.driver import run_loop
 from psph.errors import SetupError
 from psph.io.results import check_output_dir
 
@@ -60,7 +60,7 @@ class Case:
         return output.dir if output is not None else ""
 
     def simulation(self):
-        """Set up and return the :class:`psph.simulation.Simulation` (collective)."""
+        """Set up and return the :class:`psph.stepping.simulation.Simulation` (collective)."""
         raise NotImplementedError
 
     def observers(self, sim, keep_fields=False, progress=None) -> list:

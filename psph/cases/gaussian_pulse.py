@@ -6,16 +6,16 @@ particles (on the faces of the cube) keeps its initial exact value, which is bel
 1e-19 at ``tf``.
 
 **Numerical stability** (``docs/numerics.md``). The rows next to the fixed layer
-have one-sided supports (:func:`psph.schemes.stability.near_faces`); there CSPM and ICSPM
+have one-sided supports (:func:`psph.numerics.schemes.stability.near_faces`); there CSPM and ICSPM
 have eigenvalues with a positive real part, up to the spectral radius itself, so
 ``boundary_rows = "PSE"`` (the default) assembles those rows of these two schemes
-(:data:`psph.schemes.stability.ONE_SIDED_SCHEMES`) with PSE, as the laser case does its
+(:data:`psph.numerics.schemes.stability.ONE_SIDED_SCHEMES`) with PSE, as the laser case does its
 surface rows; ``"scheme"`` keeps the run's scheme there. The other schemes keep their
 own rows (they have no growing mode there). On a jittered cloud CSPM and ICSPM (and
 RKPM, slowly) also grow in the bulk; ``stabilise`` (default on) blends FMFS into them
-(:func:`psph.schemes.stability.blend_for`), on a regular lattice it blends PSE into the
+(:func:`psph.numerics.schemes.stability.blend_for`), on a regular lattice it blends PSE into the
 schemes whose lattice stencil grows. The time step is checked against the operator's
-spectrum (:func:`psph.spectrum.stable_chi`): a ``chi`` above the limit is refused
+spectrum (:func:`psph.numerics.spectrum.stable_chi`): a ``chi`` above the limit is refused
 unless ``auto_chi`` (lower it to the limit) or ``accept_unstable`` is set.
 
 **Error definition** (used everywhere in psph and its docs): with ``e_i = T_i -
@@ -32,11 +32,11 @@ import numpy as np
 from psph.cases.base import Case, register
 from psph.cases import base
 from psph.config.pulse import GaussianPulse
-from psph.kernels import SUPPORT_FACTOR
-from psph.operator import conditioning
-from psph.schemes.stability import ONE_SIDED_SCHEMES, any_cut_support, near_faces
-from psph.setup import Plan, Rows, build, discretise
-from psph.simulation import Simulation
+from psph.numerics.kernels import SUPPORT_FACTOR
+from psph.numerics.operator import conditioning
+from psph.numerics.schemes.stability import ONE_SIDED_SCHEMES, any_cut_support, near_faces
+from psph.stepping.discretisation import Plan, Rows, build, discretise
+from psph.stepping.simulation import Simulation
 
 __all__ = ["GaussianPulse", "PulseCase", "exact", "run", "assemble", "BoundsSampler"]
 
@@ -92,7 +92,7 @@ class PulseCase(Case):
         return self.sim
 
     def observers(self, sim, keep_fields=False, progress=None) -> list:
-        from psph.progress import ProgressBar
+        from psph.stepping.progress import ProgressBar
 
         self.keep_fields = keep_fields
         bar = progress if callable(getattr(progress, "after_step", None)) else ProgressBar(

@@ -7,11 +7,11 @@ node-centred lattice; the top face is ``z = lz`` and the beam points down -z.
 
 What the sheet adds to the shared set-up and step (:mod:`psph.cases.base`):
 
-- labels (:mod:`psph.labels`): the top face is SURFACE, the other faces WALL; the
+- labels (:mod:`psph.geometry.labels`): the top face is SURFACE, the other faces WALL; the
   surface rows (WALL and SURFACE, rows cut by a one-sided wall, and rows whose support
   lost a particle) are assembled with the surface scheme, by one rule
   (:meth:`SheetCase.surface_flags`) for set-up, removal and restore;
-- the effects of ``[effects.*]``, with a :class:`psph.effects.base.Context` over the
+- the effects of ``[effects.*]``, with a :class:`psph.physics.effects.base.Context` over the
   sheet's particles, labels and material;
 - the watchdog, and per-step diagnostics with the energy ledger
   (:mod:`psph.cases.sheet_report`);
@@ -26,23 +26,23 @@ from pathlib import Path
 
 import numpy as np
 
-from psph import labels
+from psph.geometry import labels
 from psph.cases import sheet_report
 from psph.cases.base import Case, register
 from psph.config.sheet import Sheet
-from psph.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
+from psph.numerics.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
                            own_is_pair, row_sets)
-from psph.csr import rows_with_marked_column
-from psph.diagnostics import EnergyLedger, TimeSeries
-from psph.effects.base import Context, build as build_effects, registry as effect_registry
+from psph.numerics.csr import rows_with_marked_column
+from psph.stepping.diagnostics import EnergyLedger, TimeSeries
+from psph.physics.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results
 from psph.log import logger
-from psph.kernels import SUPPORT_FACTOR
+from psph.numerics.kernels import SUPPORT_FACTOR
 from psph.geometry import workpiece
-from psph.schemes.stability import ONE_SIDED_SCHEMES
-from psph.setup import Plan, Rows, build
-from psph.simulation import Simulation
-from psph.watchdog import Watchdog
+from psph.numerics.schemes.stability import ONE_SIDED_SCHEMES
+from psph.stepping.discretisation import Plan, Rows, build
+from psph.stepping.simulation import Simulation
+from psph.stepping.watchdog import Watchdog
 
 
 @register
@@ -107,7 +107,7 @@ class SheetCase(Case):
 
     def rebuild_rows(self, rows, alive, cut=None):
         """Re-assemble ``rows`` over their live neighbours after labels changed
-        (:attr:`psph.effects.base.Context.rebuild_rows`): ``cut`` marks rows whose
+        (:attr:`psph.physics.effects.base.Context.rebuild_rows`): ``cut`` marks rows whose
         support lost a particle; the stable step's record follows the new rows."""
         if cut is not None and self.config.numerics.truncated_rows == "surface_scheme":
             self.truncated[cut] = True
@@ -120,7 +120,7 @@ class SheetCase(Case):
     def couple_rows(self):
         """After a step's labels went through the halo: exchange the rows' sets and give
         the rows that list a particle whose set changed their cross pairs' shared
-        conductance (``numerics.coupling = "pairs"``; :mod:`psph.coupling`): interior
+        conductance (``numerics.coupling = "pairs"``; :mod:`psph.numerics.coupling`): interior
         rows change those entries only, surface rows of a scheme other than the pair
         scheme are re-assembled. Collective."""
         sim = self.sim
@@ -187,8 +187,8 @@ class SheetCase(Case):
     # --- the run's observers ---------------------------------------------------------
     def observers(self, sim, keep_fields=False, progress=None) -> list:
         from psph.io.checkpoint import Checkpoints
-        from psph.progress import ProgressBar
-        from psph.scene import to_data
+        from psph.stepping.progress import ProgressBar
+        from psph.config.scene import to_data
 
         self.keep_fields = keep_fields
         out = Path(self.out_dir) if self.out_dir else None

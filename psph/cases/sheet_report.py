@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from psph import labels
-from psph.labels import REMOVED
+from psph.geometry import labels
+from psph.geometry.labels import REMOVED
 from psph.log import logger
-from psph.operator import conditioning
+from psph.numerics.operator import conditioning
 
 
 class SheetReport:
@@ -226,7 +226,7 @@ class SheetReport:
 def beam_radius(config) -> float:
     """The beam radius of the scene's laser (the seed's when it has none): the removed
     volume is given as a share of the beam's cylinder through the sheet."""
-    from psph.effects.laser import LaserParams
+    from psph.config.effects.laser import LaserParams
 
     laser = config.effects.laser
     return laser.beam_radius if laser is not None else LaserParams().beam_radius

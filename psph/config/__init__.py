@@ -6,7 +6,7 @@
 - :mod:`psph.config.sheet`, :mod:`psph.config.pulse`: the built-in cases, which
   register themselves on import.
 
-Reading TOML into these is :mod:`psph.scene`; running them is :mod:`psph.cases`.
+Reading TOML into these is :mod:`psph.config.scene`; running them is :mod:`psph.cases`.
 """
 
 from __future__ import annotations

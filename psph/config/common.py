@@ -11,13 +11,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from psph import checks
-from psph.coupling import COUPLINGS
-from psph.integrate import INTEGRATORS
-from psph.kernels import KERNELS
-from psph.memory import neighbours
-from psph.operator import DEFAULT_COND_LIMIT
-from psph.schemes import SCHEMES
+from psph import require
+from psph.numerics.coupling import COUPLINGS
+from psph.numerics.integrate import INTEGRATORS
+from psph.numerics.kernels import KERNELS
+from psph.numerics.memory import neighbours
+from psph.numerics.operator import DEFAULT_COND_LIMIT
+from psph.numerics.schemes import SCHEMES
 
 STABILITY_ESTIMATES = ("power", "gershgorin")
 
@@ -64,12 +64,12 @@ class Numerics:
         object.__setattr__(self, "scheme", str(self.scheme).upper())
         object.__setattr__(self, "kernel", str(self.kernel).lower())
         object.__setattr__(self, "integrator", str(self.integrator).lower())
-        checks.choice(s, "scheme", self.scheme, SCHEMES)
-        checks.choice(s, "kernel", self.kernel, tuple(KERNELS))
-        checks.choice(s, "integrator", self.integrator, tuple(INTEGRATORS))
-        checks.choice(s, "stability_estimate", self.stability_estimate, STABILITY_ESTIMATES)
-        checks.choice(s, "coupling", self.coupling, COUPLINGS)
-        checks.positive(s, self, "h_over_dx", "chi", "cond_limit")
+        require.choice(s, "scheme", self.scheme, SCHEMES)
+        require.choice(s, "kernel", self.kernel, tuple(KERNELS))
+        require.choice(s, "integrator", self.integrator, tuple(INTEGRATORS))
+        require.choice(s, "stability_estimate", self.stability_estimate, STABILITY_ESTIMATES)
+        require.choice(s, "coupling", self.coupling, COUPLINGS)
+        require.positive(s, self, "h_over_dx", "chi", "cond_limit")
         if not (isinstance(self.rkc_stages, int) and not isinstance(self.rkc_stages, bool)
                 and (self.rkc_stages == 0 or 2 <= self.rkc_stages <= MAX_RKC_STAGES)):
             raise ValueError(
@@ -101,7 +101,7 @@ class Parallel:
     check_memory: bool = True  # refuse a scene whose estimated memory exceeds the machine's
 
     def __post_init__(self):
-        checks.choice("parallel", "slab_axis", self.slab_axis, self.AXES)
+        require.choice("parallel", "slab_axis", self.slab_axis, self.AXES)
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ class Output:
     all_particles: bool = False  # snapshots hold every particle (removed ones too) and `live`
 
     def __post_init__(self):
-        checks.non_negative("output", self, "interval", "checkpoint_every")
+        require.non_negative("output", self, "interval", "checkpoint_every")
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ class Watchdog:
     max_temperature: float = 1.0e5
 
     def __post_init__(self):
-        checks.finite("watchdog", self, "min_temperature", "max_temperature")
+        require.finite("watchdog", self, "min_temperature", "max_temperature")
         if not self.max_temperature > self.min_temperature >= 0.0:
             raise ValueError(
                 f"watchdog bounds [{self.min_temperature!r}, {self.max_temperature!r}] K must "

@@ -6,7 +6,7 @@ built-in data file; keys given in the scene override it. The seed's scenes name 
 material: their constants (seed table 2) are the defaults, and the seed's threshold
 removal at ``melting_temperature`` needs nothing else.
 
-The enthalpy (:mod:`psph.thermo`) uses ``heat_capacity`` and ``conductivity`` as the
+The enthalpy (:mod:`psph.physics.thermo`) uses ``heat_capacity`` and ``conductivity`` as the
 reference values ``c_ref`` and ``k_ref``; a table, when given, replaces the constant as
 a function of temperature (piecewise linear between its points, constant beyond them).
 """
@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 
-from psph import checks
+from psph import require
 
 MATERIALS_PACKAGE = "psph.materials"
 
@@ -85,9 +85,9 @@ class Material:
 
     def __post_init__(self):
         s = "material"
-        checks.positive(s, self, "density", "heat_capacity", "conductivity")
-        checks.temperature(s, self, "initial_temperature", "melting_temperature")
-        checks.non_negative(s, self, "solidus_temperature", "liquidus_temperature",
+        require.positive(s, self, "density", "heat_capacity", "conductivity")
+        require.temperature(s, self, "initial_temperature", "melting_temperature")
+        require.non_negative(s, self, "solidus_temperature", "liquidus_temperature",
                             "latent_heat_fusion", "boiling_temperature",
                             "latent_heat_vaporisation")
         for name in ("conductivity_table", "heat_capacity_table"):

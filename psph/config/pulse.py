@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import ClassVar
 
-from psph import checks
+from psph import require
 from psph.config.common import Numerics, Parallel
 from psph.config.registry import register
-from psph.lattice import Lattice
+from psph.numerics.lattice import Lattice
 
 ARRANGEMENTS = {"regular": 0.0, "jittered": 0.25}
 """Arrangement -> jitter amplitude in units of dx (the seed's 50% inhomogeneity)."""
@@ -33,8 +33,8 @@ class PulseLattice:
     half_width: float = 5.0
 
     def __post_init__(self):
-        checks.positive("lattice", self, "dx", "half_width")
-        checks.choice("lattice", "arrangement", self.arrangement, tuple(ARRANGEMENTS))
+        require.positive("lattice", self, "dx", "half_width")
+        require.choice("lattice", "arrangement", self.arrangement, tuple(ARRANGEMENTS))
         if not 0 <= self.seed < 2**63:
             raise ValueError(f"lattice.seed = {self.seed!r} must lie in [0, 2^63)")
         try:
@@ -64,7 +64,7 @@ class PulseNumerics(Numerics):
 
     def __post_init__(self):
         super().__post_init__()
-        checks.choice("numerics", "boundary_rows", self.boundary_rows, BOUNDARY_ROWS)
+        require.choice("numerics", "boundary_rows", self.boundary_rows, BOUNDARY_ROWS)
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ class PulseTime:
     tf: float = 0.3
 
     def __post_init__(self):
-        checks.positive("time", self, "t0", "tf")
+        require.positive("time", self, "t0", "tf")
         if not self.tf > self.t0:
             raise ValueError(f"time.tf = {self.tf!r} must be after time.t0 = {self.t0!r}")
 
@@ -87,7 +87,7 @@ class PulseMaterial:
     alpha: float = 1.0
 
     def __post_init__(self):
-        checks.positive("material", self, "alpha")
+        require.positive("material", self, "alpha")
 
 
 @register

@@ -4,7 +4,7 @@ A case's configuration class has a ``case`` name, a ``shortcuts`` mapping (comma
 flag -> dotted scene key) and one field per scene section, each a frozen dataclass
 (the ``[effects.*]`` tables are :class:`psph.config.effects.Effects`). A field without
 a default is a required section. :func:`register` adds a class; the scene reader
-(:mod:`psph.scene`) knows every case through here, and the case implementations
+(:mod:`psph.config.scene`) knows every case through here, and the case implementations
 (:mod:`psph.cases`) register against the same classes.
 """
 

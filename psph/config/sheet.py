@@ -6,16 +6,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from psph import checks
+from psph import require
 from psph.config import solid as solid_keys
 from psph.config.common import Numerics, Output, Parallel, Watchdog
 from psph.config.effects import Effects
 from psph.config.material import Material
 from psph.config.registry import register
-from psph.effects.base import registry
-from psph.lattice import Lattice
+from psph.numerics.lattice import Lattice
 from psph.parallel.decomposition import VOLUMES
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 
 WALLS = ("mirror", "one_sided")
 TRUNCATED_ROWS = ("surface_scheme", "scheme")
@@ -44,7 +43,7 @@ class Domain:
     translate: tuple = ()  # m, after the rotation
 
     def __post_init__(self):
-        checks.positive("domain", self, "dx", "lx", "ly", "lz")
+        require.positive("domain", self, "dx", "lx", "ly", "lz")
         solid_keys.check(self)
         try:
             self.lattice()
@@ -80,10 +79,10 @@ class SheetNumerics(Numerics):
         super().__post_init__()
         s = "numerics"
         object.__setattr__(self, "surface_scheme", str(self.surface_scheme).upper())
-        checks.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
-        checks.choice(s, "volumes", self.volumes, VOLUMES)
-        checks.choice(s, "walls", self.walls, WALLS)
-        checks.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
+        require.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
+        require.choice(s, "volumes", self.volumes, VOLUMES)
+        require.choice(s, "walls", self.walls, WALLS)
+        require.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
         if self.walls == "mirror" and self.volumes != "cell":
             raise ValueError(
                 f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "
@@ -99,7 +98,7 @@ class Time:
     end: float = 150e-6
 
     def __post_init__(self):
-        checks.positive("time", self, "end")
+        require.positive("time", self, "end")
 
 
 @dataclass(frozen=True)
@@ -132,4 +131,6 @@ class Sheet:
         if self.domain.is_solid:
             solid_keys.check_numerics(self.domain, self.numerics)
         for name, params in self.effects.named().items():
-            registry()[name].check_scene(params, self)
+            check = getattr(params, "check_scene", None)
+            if check is not None:
+                check(self)

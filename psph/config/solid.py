@@ -85,8 +85,8 @@ def check_numerics(domain, numerics) -> None:
         raise ValueError(f"a part ({what}) has no box cells: set numerics.volumes = 'full' "
                          f"(got {numerics.volumes!r})")
     from psph.geometry.surface import first_full_support
-    from psph.kernels import SUPPORT_FACTOR
-    from psph.labels import lattice_offsets
+    from psph.numerics.kernels import SUPPORT_FACTOR
+    from psph.numerics.lattice import lattice_offsets
 
     lattice = domain.lattice()
     nx, ny, nz = lattice.counts

@@ -50,13 +50,13 @@ class Part:
 
     @classmethod
     def from_table(cls, index: int, table) -> "Part":
-        from psph import checks
+        from psph import require
 
         s = f"domain.parts[{index}]"
         if not isinstance(table, dict):
             raise ValueError(f"{s} = {table!r} must be a table ([[domain.parts]])")
         shape = table.get("shape")
-        checks.choice(s, "shape", shape, SHAPES)
+        require.choice(s, "shape", shape, SHAPES)
         allowed = ("shape", "operation") + cls.KEYS[shape]
         table = {k: v for k, v in table.items()  # the other shapes' defaults (a scene.json)
                  if k in allowed or v not in ((), [], 0.0, "z")}
@@ -68,7 +68,7 @@ class Part:
         if missing:
             raise ValueError(f"{s}: a {shape} needs {', '.join(missing)}")
         kw = {"shape": shape, "operation": table.get("operation", "union")}
-        checks.choice(s, "operation", kw["operation"], OPERATIONS)
+        require.choice(s, "operation", kw["operation"], OPERATIONS)
         for key in ("lo", "hi", "centre"):
             if key in table:
                 kw[key] = vector(s, key, table[key])
@@ -80,7 +80,7 @@ class Part:
                     raise ValueError(f"{s}.{key} = {value!r} must be a positive number (m)")
                 kw[key] = float(value)
         if "axis" in table:
-            checks.choice(s, "axis", table["axis"], AXES)
+            require.choice(s, "axis", table["axis"], AXES)
             kw["axis"] = table["axis"]
         part = cls(**kw)
         if shape == "box" and not all(b > a for a, b in zip(part.lo, part.hi)):

@@ -21,7 +21,7 @@ import numpy as np
 
 from psph.geometry import inside, mesh as meshes
 from psph.geometry.surface import boundary_surface
-from psph.lattice import Lattice
+from psph.numerics.lattice import Lattice
 
 MIN_SIDE = 4
 """The smallest side of a part's bounding box, in lattice spacings."""

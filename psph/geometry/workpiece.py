@@ -13,9 +13,10 @@ import functools
 
 import numpy as np
 
-from psph import labels
+from psph.geometry import labels
+from psph.numerics.lattice import lattice_offsets
 from psph.geometry.surface import cut_supports, depth_layers, first_full_support
-from psph.lattice import centre_row
+from psph.numerics.lattice import centre_row
 
 
 class Box:
@@ -33,7 +34,7 @@ class Box:
         return labels.initial_labels(ijk, self.counts)
 
     def one_sided(self, ijk, positions, radius) -> np.ndarray:
-        from psph.schemes.stability import near_faces
+        from psph.numerics.schemes.stability import near_faces
 
         return near_faces(positions, self.lattice.lo, self.lattice.hi, radius, self.lattice.dx)
 
@@ -120,7 +121,7 @@ class Part:
 
     def one_sided(self, ijk, positions, radius) -> np.ndarray:
         nx, ny, nz = self.counts
-        offsets = labels.lattice_offsets(radius / self.lattice.dx)
+        offsets = lattice_offsets(radius / self.lattice.dx)
         return cut_supports(np.ascontiguousarray(ijk, dtype=np.int64), self.mask, nx, ny, nz,
                             offsets)
 
@@ -131,7 +132,7 @@ class Part:
         the part has one at all."""
         nx, ny, nz = self.counts
         g = first_full_support(self.mask, nx, ny, nz,
-                               labels.lattice_offsets(2.0 * radius / self.lattice.dx))
+                               lattice_offsets(2.0 * radius / self.lattice.dx))
         hit = np.flatnonzero(self._index(np.asarray(ijk, dtype=np.int64)) == g)
         return (int(hit[0]) if hit.size else None), g >= 0
 

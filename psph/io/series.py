@@ -14,7 +14,7 @@ class SnapshotSeries:
 
     ``data(sim)`` returns what to write: ``(particles, removed)``, dicts of this rank's
     arrays (see :func:`psph.io.hdf5.write_snapshot`). An observer of the driver loop
-    (:mod:`psph.driver`), carried through checkpoints.
+    (:mod:`psph.stepping.driver`), carried through checkpoints.
     """
 
     key = "snapshots"

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from psph.particles import Particles
+from psph.numerics.particles import Particles
 from psph.parallel.halo import Halo
 
 _AXES = "xyz"
@@ -75,7 +75,7 @@ def distribute_lattice(lattice, comm, axis: int = 0, ghost_width: float = 0.0, v
     Ghosts are every other rank's particles within ``ghost_width`` of this rank's slab
     along the slab axis, received through the halo. ``volumes`` is ``"full"`` (every
     particle ``dx^3``) or ``"cell"`` (the part of its cell inside the box, see
-    :meth:`psph.lattice.Lattice.cell_volumes`). ``keep`` (a bool per lattice node, in gid
+    :meth:`psph.numerics.lattice.Lattice.cell_volumes`). ``keep`` (a bool per lattice node, in gid
     order) keeps only those nodes: a part inside its bounding lattice. Returns
     ``(particles, halo, decomposition)``.
     """

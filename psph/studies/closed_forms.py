@@ -76,7 +76,7 @@ def stefan(comm, dx) -> dict:
 
 
 def _fixed(cfg, **faces):
-    from psph.effects.fixed_temperature import FixedTemperatureParams
+    from psph.config.effects.fixed_temperature import FixedTemperatureParams
 
     return FixedTemperatureParams(**faces)
 

@@ -9,7 +9,7 @@ import numpy as np
 from psph.cases.base import run
 from psph.config.sheet import Sheet
 from psph.geometry import workpiece
-from psph.labels import REMOVED
+from psph.geometry.labels import REMOVED
 from psph.parallel.decomposition import SlabDecomposition
 
 

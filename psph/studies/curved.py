@@ -36,7 +36,7 @@ def sphere_config(dx: float):
     p = SPHERE
     cfg = config("laser_27k", f"material.initial_temperature={p['T0']!r}")
     end = p["Fo"] * p["R"] ** 2 / cfg.material.diffusivity
-    from psph.effects.fixed_temperature import FixedTemperatureParams
+    from psph.config.effects.fixed_temperature import FixedTemperatureParams
 
     cfg = replace(cfg, domain=Domain(dx=dx, parts=(Part("sphere", centre=(0.0, 0.0, 0.0),
                                                         radius=p["R"]),)),

@@ -12,7 +12,7 @@ discrete maximum principle allows (:func:`violations`):
   when a step starts (removal takes the others); conduction with positive weights only
   averages, so a step can lift the hottest particle above ``T_m`` by at most what the
   sources alone give in one step (``dt`` times the largest heating rate,
-  :meth:`psph.effects.base.Source.max_heating_rate`). :data:`OVERSHOOT` allows the
+  :meth:`psph.physics.effects.base.Source.max_heating_rate`). :data:`OVERSHOOT` allows the
   corrected schemes' truncation error on top, as a fraction of ``T_m - T_0``.
 
 The maximum *after* removal is no test: removal deletes everything at ``T_m`` or above.

@@ -13,12 +13,13 @@ from dataclasses import replace
 import numpy as np
 from scipy.special import erf, erfc
 
-from psph import labels
-from psph import scene as scenes
+from psph.geometry import labels
+from psph.physics.candidates import mark_candidates
+from psph.config import scene as scenes
 from psph.cases import base
 from psph.config.effects import Effects
 from psph.config.sheet import Sheet
-from psph.effects.base import parameter_classes
+from psph.config.effects.schemas import schemas
 
 
 def config(name="laser_27k", *overrides) -> Sheet:
@@ -33,7 +34,7 @@ def only(cfg: Sheet, **named) -> Sheet:
     for name, params in named.items():
         chosen[name] = getattr(cfg.effects, name) if params is True else params
         if chosen[name] is None:
-            chosen[name] = parameter_classes()[name]()
+            chosen[name] = schemas()[name]()
     return replace(cfg, effects=Effects(**chosen))
 
 
@@ -182,7 +183,7 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     a = math.radians(half_angle_deg)
     inside = r < (p[:, 2] - 10e-6) * math.tan(a)
     op = sim.operator
-    labels.mark_candidates(op.ptr, op.end, op.col, np.arange(n), inside.astype(np.uint8),
+    mark_candidates(op.ptr, op.end, op.col, np.arange(n), inside.astype(np.uint8),
                            case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
     case.label[inside] = labels.REMOVED
     if method == "labels":

@@ -9,7 +9,7 @@ import numpy as np
 
 import psph
 from psph.io.hdf5 import read_snapshot
-from psph.labels import REMOVED
+from psph.geometry.labels import REMOVED
 from psph.parallel import world
 
 comm = world()

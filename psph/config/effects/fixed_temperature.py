@@ -1,0 +1,51 @@
+"""``[effects.fixed_temperature]``: faces held at a fixed temperature (the model: :mod:`psph.physics.effects.fixed_temperature`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from psph import require
+from psph.config.effects.schemas import schema
+
+
+@schema("fixed_temperature", order=40)
+@dataclass(frozen=True)
+class FixedTemperatureParams:
+    """``[effects.fixed_temperature]``: K; 0 leaves that face free."""
+
+    top: float = 0.0  # the face z = lz
+    bottom: float = 0.0  # the face z = 0
+    surface: float = 0.0  # the whole surface (every face of the box, or of a part)
+    layers: int = 1  # lattice layers held at each named face
+    profile: tuple = ()  # ((z, T), ...): the held particles take T(z) (m, K)
+
+    def __post_init__(self):
+        s = "effects.fixed_temperature"
+        require.non_negative(s, self, "top", "bottom", "surface")
+        if not (self.top or self.bottom or self.surface):
+            raise ValueError("effects.fixed_temperature: give top, bottom or surface (K)")
+        if self.surface and (self.top or self.bottom):
+            raise ValueError(f"{s}.surface holds every face, top and bottom included: give "
+                             f"surface alone, or top and bottom")
+        if not (isinstance(self.layers, int) and not isinstance(self.layers, bool)
+                and self.layers >= 1):
+            raise ValueError(f"{s}.layers = {self.layers!r} must be a whole number of at least 1")
+        if self.profile:
+            try:
+                points = tuple((float(z), float(t)) for z, t in self.profile)
+            except (TypeError, ValueError):
+                raise ValueError(f"{s}.profile = {self.profile!r} must be a list of [z, T] "
+                                 f"pairs") from None
+            zs = [z for z, _ in points]
+            if (len(points) < 2 or any(b <= a for a, b in zip(zs, zs[1:]))
+                    or not all(map(math.isfinite, zs))
+                    or not all(math.isfinite(t) and t > 0 for _, t in points)):
+                raise ValueError(f"{s}.profile needs at least two [z, T] points, z increasing, "
+                                 f"T finite and above 0 K")
+            object.__setattr__(self, "profile", points)
+
+    def check_scene(self, config) -> None:
+        if config.domain.is_solid and (self.top or self.bottom):
+            raise ValueError("effects.fixed_temperature.top and .bottom hold the box's faces; "
+                             "a part (domain.mesh or domain.parts) has none: use surface")

@@ -1,0 +1,166 @@
+"""The laser: a Gaussian surface flux on the particles the beam reaches (seed eq. 2).
+
+``q_s = n_z a_L P_L / (pi r_b^2) exp(-2 (r / r_b)^2)``, with ``r`` the distance from the
+beam axis; the beam points straight down (-z) and its radius is constant.
+
+Which particles absorb, and how much (every choice is a scene option, see
+``docs/laser-model.md``):
+
+- ``absorbers = "exposed"`` (default): in each lattice column (x, y) only the topmost
+  live particle can be reached, since removed material is transparent and active
+  material shadows everything below it; it absorbs if it is a surface particle with
+  ``n_z > 0``. ``"all_surface"``: every live surface particle with ``n_z > 0``
+  absorbs, shadowed or not.
+- The power of an absorber is ``P_i = f(n_z) I(r_i) A_i``, with ``A_i = dx^2`` times
+  the part of the column's cross-section inside the box (1/2 at an x or y face) and
+  ``I(r) = a_L P_L / (pi r_b^2) exp(-2 r^2 / r_b^2)``.
+- ``normals = "void"`` (default): the normal is the gradient of a colour function
+  that is 1 in the void (removed particles, and the space above the top face) and 0
+  in the material (:func:`psph.physics.normals.void_normals`): it points where the beam comes
+  from, also at the bottom of a hole that has thinned to one particle. ``"labels"``:
+  the seed's eqs. 22-24 taken literally, with the labels as phases
+  (:func:`psph.physics.normals.colour_normals`); it tilts wrongly at a hole's bottom next to
+  the bottom wall.
+- ``normal_factor = "nz"`` (default, as printed): ``f = n_z`` from the colour-function
+  normal. ``"none"``: ``f = 1``; the flux is taken per unit area projected on the beam's
+  cross-section, so a tilted wall gets what its column gets.
+- ``profile = "as_printed"`` (default): ``I`` as above; it integrates to
+  ``a_L P_L / 2`` over a plane. ``"normalised"``: twice that, so that it integrates to
+  ``a_L P_L``. ``"uniform"``: the peak ``a_L P_L / (pi r_b^2)`` everywhere (a flat
+  flux, for the flat-plate verification case).
+- The pulse is on for ``start <= t < end``.
+
+The heating of particle ``i`` is ``dT_i/dt += P_i / (rho c_p V_i)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from psph.physics.absorbers import ColumnTops, SurfaceList
+from psph.physics.normals import VoidNormals, colour_normals, normals, void_normals
+from psph.geometry import labels
+from psph.config.effects.laser import LaserParams
+from psph.physics.effects.base import Source, register
+
+
+@register
+class Laser(Source):
+    """Surface heating by the beam on the absorbing particles."""
+
+    name = "laser"
+    ledger = "absorbed"
+    Params = LaserParams
+    reads = ("label", "position")
+    halo = ("label",)  # the void normals near a rank cut see the neighbour's labels
+
+
+    def __init__(self, params: LaserParams, context):
+        super().__init__(params, context)
+        ctx = context
+        lattice = ctx.lattice
+        centre = ctx.workpiece.centre_xy()
+        self.axis_x = centre[0] + params.offset_x
+        self.axis_y = centre[1] + params.offset_y
+        n = ctx.n_owned
+        gid = ctx.particles.gid[:n]
+        self.column_area = ctx.workpiece.column_area(gid)
+        # a part's boundary takes its normals from the mesh until removal reaches it
+        self.geometric = ctx.workpiece.normals(gid)
+        self.touched = np.zeros(n, dtype=np.bool_)
+        self.index = np.zeros(0, dtype=np.int64)
+        self.rate = np.zeros(0)
+        self.power = 0.0
+        self.normal_z = np.zeros(0)
+        self.void = VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel,
+                                       ctx.workpiece.exterior_void)
+        self._normal_z = np.full(n, np.nan)
+        self._tops = self._surface = None  # the absorbers' candidates, made at first use
+        self.refresh()
+
+    def state(self) -> dict:
+        """A part's particles that removal reached (they take the void's normals)."""
+        return {"touched": self.touched} if self.geometric is not None else {}
+
+    def restore(self, state: dict) -> None:
+        if "touched" in state:
+            self.touched[:] = state["touched"]
+
+    def intensity(self, positions) -> np.ndarray:
+        """``I(r)`` in W/m^2 at ``positions`` (seed eq. 2 without ``n_z``)."""
+        p = self.params
+        if p.profile == "uniform":
+            return np.full(positions.shape[0], p.peak_intensity)
+        r2 = (positions[:, 0] - self.axis_x) ** 2 + (positions[:, 1] - self.axis_y) ** 2
+        return p.peak_intensity * np.exp(-2.0 * r2 / p.beam_radius**2)
+
+    def refresh(self, changed=None):
+        """Find the absorbers and their power after the labels changed.
+
+        ``changed`` (bool over owned particles) marks the particles whose support saw a
+        label change since the last refresh; only their normals are recomputed (a
+        normal depends only on the labels in its support). None recomputes all.
+        """
+        ctx = self.context
+        n = ctx.n_owned
+        label = ctx.label
+        some = None if changed is None else np.flatnonzero(changed)
+        if self.params.absorbers == "exposed":
+            if self._tops is None:
+                nx, ny, _ = ctx.lattice.counts
+                self._tops = ColumnTops(ctx.ijk, n, nx, ny)
+            rows = self._tops.reset(label) if some is None else self._tops.update(label, some)
+            rows = rows[labels.is_surface(label[rows])]
+        else:
+            if self._surface is None:
+                self._surface = SurfaceList(n)
+            rows = (self._surface.reset(label) if some is None
+                    else self._surface.update(label, changed, some))
+        if some is None:
+            self._normal_z = np.full(n, np.nan)
+        else:
+            self._normal_z[some] = np.nan
+            self.touched[some] = True
+        need = rows[np.isnan(self._normal_z[rows])]
+        if need.size or some is not None:  # the void's label grid follows every change
+            self._normal_z[need] = self.normals(need, some)[:, 2]
+        nz = self._normal_z[rows]
+        keep = nz > 0.0
+        rows, nz = rows[keep], nz[keep]
+        factor = nz if self.params.normal_factor == "nz" else np.ones_like(nz)
+        power = factor * self.intensity(ctx.particles.positions[rows]) * self.column_area[rows]
+        self.index = rows
+        self.normal_z = nz
+        self.rate = power / ctx.heat_capacity[rows]
+        self.power = float(np.sum(power))
+
+    def normals(self, rows, changed=None) -> np.ndarray:
+        """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row
+        (``changed``: the only owned particles whose labels changed since the last call,
+        if known)."""
+        ctx = self.context
+        if self.params.normals == "labels":
+            out = normals(ctx.particles, ctx.operator, ctx.label, rows, ctx.kernel)
+        else:
+            out = self.void(ctx.label, rows, changed, ctx.n_owned)
+        if self.geometric is not None:  # a part's own surface: the mesh's normals
+            mesh = ~self.touched[rows] & (np.abs(self.geometric[rows]).sum(axis=1) > 0)
+            out[mesh, :3] = self.geometric[rows[mesh]]
+        return out
+
+    def on(self, t) -> bool:
+        return self.params.start <= t < self.params.end
+
+    def max_heating_rate(self, t) -> float:
+        dt = self.context.dt
+        if not (self.on(t) or self.on(t + 0.5 * dt) or self.on(t + dt)) or not self.rate.size:
+            return 0.0
+        return float(self.rate.max())
+
+    def add_rate(self, temperature, t, out) -> float:
+        if not self.on(t):
+            return 0.0
+        out[self.index] += self.rate
+        return self.power
