@@ -69,14 +69,14 @@ def traffic(op, particles, halo, swept=None) -> int:
     stencil rows, by default the operator's; none: every row by its columns)."""
     lengths = op.end - op.ptr[:-1]
     swept = op.stencil.flags if swept is None else swept
-    template = int(lengths[op.regular & ~swept].sum())
-    own = int(lengths[~op.regular].sum())
+    template = int(lengths[op.uses_template & ~swept].sum())
+    own = int(lengths[~op.uses_template].sum())
     ghosts = particles.n_local - particles.n_owned
     others = int(np.count_nonzero(~swept))
     rows = (8 * op.n_rows + 25 * others if others < op.n_rows
             else 25 * op.n_rows)  # no stencil rows: start, end, flag and result a row
     return (4 * template + 12 * own + rows + 8 * particles.n_local + 16 * ghosts,
-            int(lengths[op.regular].sum()), int(lengths[swept].sum()))
+            int(lengths[op.uses_template].sum()), int(lengths[swept].sum()))
 
 
 def in_cache(op, x, out, scale, calls=40):
@@ -119,7 +119,7 @@ def in_cache(op, x, out, scale, calls=40):
         nnz = int(lengths[s].sum())
         if nnz:
             each.append(per_call(lambda: product(rows[s], starts[s], stops[s], col, op.vptr,
-                                                 op.val, op.regular, t, x, out, scale)) / nnz)
+                                                 op.val, op.uses_template, t, x, out, scale)) / nnz)
     total = int(lengths.sum())
     others = float(np.median(each)) * total if each else 0.0
     return swept, others

@@ -65,7 +65,7 @@ def setup(lattice, comm, args, h, dx):
     comm.barrier()
     t0 = time.perf_counter()
     neighbors = build_neighbor_list(particles.positions, particles.n_owned, SUPPORT_FACTOR * h,
-                                    particles.gid)
+                                    particles.gid, lattice)
     t1 = time.perf_counter()
     op = assemble_operator(particles.positions, particles.volume, neighbors, args.scheme,
                            args.kernel, h, dx,  # every row, the ghosts' too, is interior

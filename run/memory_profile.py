@@ -34,7 +34,7 @@ STAGE_FIELDS = ("scene", "particles", "rank", "stage", "seconds", "rss_gb", "pea
                 "date", "cpu")
 ARRAY_FIELDS = ("scene", "particles", "owner", "array", "bytes_per_particle", "mb_rank0",
                 "date", "cpu")
-STAGES = ("distribute_lattice", "build_lattice_neighbor_list", "assemble_operator", "average",
+STAGES = ("distribute_lattice", "build_neighbor_list", "assemble_operator", "average",
           "share_template")
 
 

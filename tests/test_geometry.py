@@ -215,7 +215,7 @@ def test_the_shipped_part_scenes_set_up(path, comm):
 
     case, sim = base.prepare(scene.load(str(path), ['output.dir=""']).config, comm)
     assert comm.sum(sim.particles.n_owned) == int(case.workpiece.mask.sum()) > 20_000
-    assert comm.sum(int(sim.operator.regular.sum())) > 0.1 * comm.sum(sim.particles.n_owned)
+    assert comm.sum(int(sim.operator.uses_template.sum())) > 0.1 * comm.sum(sim.particles.n_owned)
 
 
 def test_a_face_two_unions_share_counts_once():

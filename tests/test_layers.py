@@ -3,15 +3,16 @@
 Given the layers of ``docs/architecture.md``, lowest first, when every import of every
 psph module is read (at module level or inside a function), then no import goes up a
 layer, every module belongs to a layer, and configuration reads the effects' schemas,
-never their models. An upward import planted in a copy of the package (the kernels
+never their models; and only the numerics read the operator's storage. An upward import planted in a copy of the package (the kernels
 importing the cases, inside a function) is caught.
 """
 
 from __future__ import annotations
 
+import ast
 import shutil
 
-from test_architecture import ROOT, graph
+from test_architecture import ROOT, graph, modules
 
 LAYERS = (
     ("ground", ("psph.errors", "psph.log", "psph.require")),
@@ -70,3 +71,16 @@ def test_an_upward_import_is_caught(tmp_path):
                        "    from psph.cases import base\n    return base\n")
     found = upward_imports(graph(tmp_path))
     assert found == ["psph.numerics.kernels (numerics) imports psph.cases.base (cases)"]
+
+
+STORAGE = {"ptr", "col", "column_set", "own", "vptr", "val"}
+"""The operator's storage: outside the numerics a case asks the operator through its
+methods (``columns``, ``rows_with_column``, ``sets_of``, ``assign_sets``, ...)."""
+
+
+def test_only_the_numerics_reach_into_the_operators_storage():
+    reach = sorted(f"{name}:{node.lineno} .{node.attr}" for name, path in modules().items()
+                   if not name.startswith("psph.numerics")
+                   for node in ast.walk(ast.parse(path.read_text()))
+                   if isinstance(node, ast.Attribute) and node.attr in STORAGE)
+    assert reach == []

@@ -6,7 +6,7 @@ from pairs import reference_pairs
 
 from psph.cases.gaussian_pulse import GaussianPulse, run
 from psph.numerics.lattice import Lattice
-from psph.numerics.neighbours import build_lattice_neighbor_list, build_neighbor_list
+from psph.numerics.neighbours import build_neighbor_list
 from psph.parallel import distribute_lattice
 from psph.numerics.schemes import SCHEMES
 
@@ -42,11 +42,7 @@ def test_every_neighbour_across_the_cut_is_found(comm, axis):
     lat = Lattice((0, 0, 0), (1.0, 0.9, 0.8), 0.1, jitter=0.25, seed=3)
     radius = 0.3
     particles, _, _ = distribute_lattice(lat, comm, axis, radius)
-    nl = build_neighbor_list(particles.positions, particles.n_owned, radius, particles.gid)
-    on_lattice = build_lattice_neighbor_list(particles.positions, particles.n_owned, radius,
-                                             particles.gid, lat)
-    assert comm.all(np.array_equal(nl.ptr, on_lattice.ptr)
-                    and np.array_equal(nl.col, on_lattice.col))  # the same lists, same order
+    nl = build_neighbor_list(particles.positions, particles.n_owned, radius, particles.gid, lat)
     mine = {int(particles.gid[i]): sorted(particles.gid[nl.row(i)].tolist())
             for i in range(particles.n_owned)}
     pos, gid, _ = lat.generate()

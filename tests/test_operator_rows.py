@@ -19,7 +19,7 @@ DX = 1.0
 def box(n=(9, 9, 9), h_over_dx=1.5):
     lattice = Lattice((0.0, 0.0, 0.0), tuple(float(k - 1) for k in n), DX)
     pos, gid, _ = lattice.generate()
-    nl = build_neighbor_list(pos, len(pos), 2 * h_over_dx * DX, gid)
+    nl = build_neighbor_list(pos, len(pos), 2 * h_over_dx * DX, gid, lattice)
     return lattice, pos, gid, nl, lattice.cell_volumes(gid)
 
 
@@ -34,7 +34,7 @@ def test_rebuilt_rows_equal_a_fresh_assembly_over_the_live_particles(scheme):
     op.rebuild_rows(np.arange(len(pos)), pos, vol, alive, np.zeros(len(pos), dtype=np.bool_))
     # a fresh assembly over the live particles only
     keep = np.flatnonzero(alive)
-    nl2 = build_neighbor_list(pos[keep], len(keep), 3.0, gid[keep])
+    nl2 = build_neighbor_list(pos[keep], len(keep), 3.0, gid[keep], lattice)
     fresh = assemble_operator(pos[keep], vol[keep], nl2, scheme, "wendland_quintic", 1.5, DX,
                               mirror=mirror)
     for new, old in enumerate(keep):

@@ -16,6 +16,7 @@ import pytest
 from psph.numerics import kernels
 from psph.numerics.lattice import Lattice
 from psph.numerics.neighbours import build_neighbor_list
+from pairs import reference_list
 from psph.numerics.operator import assemble_operator
 from psph.numerics.schemes import SCHEMES
 
@@ -55,7 +56,7 @@ def cloud(jitter, h_over_dx):
         lat = Lattice((-HALF,) * 3, (HALF,) * 3, DX, jitter=jitter, seed=2024)
         pos, gid, _ = lat.generate()
         h = h_over_dx * DX
-        nl = build_neighbor_list(pos, len(pos), 2 * h, gid)
+        nl = build_neighbor_list(pos, len(pos), 2 * h, gid, lat)
         interior = np.all(np.abs(pos) < HALF - 2 * h - 1e-9, axis=1)
         _cache[key] = (pos, nl, interior, h)
     return _cache[key]
@@ -154,7 +155,7 @@ def test_singular_correction_matrices_fall_back_to_pse(scheme):
     blob = rng.uniform(-0.3, 0.3, size=(400, 3))
     line = np.array([[2.0 + 0.1 * k, 0.0, 0.0] for k in range(5)])
     pos = np.concatenate([blob, line])
-    nl = build_neighbor_list(pos, len(pos), 0.3)
+    nl = reference_list(pos, len(pos), 0.3)  # not a lattice: the brute-force lists
     op = assemble_operator(pos, np.full(len(pos), 1e-3), nl, scheme, "wendland_quintic", 0.15, 0.1)
     fell_back = set(op.fallback_rows.tolist())
     assert set(range(400, 405)) <= fell_back
@@ -166,8 +167,9 @@ def test_singular_correction_matrices_fall_back_to_pse(scheme):
 
 
 def test_ill_conditioned_rows_fall_back_at_the_chosen_limit():
-    pos, gid, _ = Lattice((0, 0, 0), (1, 1, 1), 0.1, jitter=0.25).generate()
-    nl = build_neighbor_list(pos, len(pos), 0.3, gid)
+    lattice = Lattice((0, 0, 0), (1, 1, 1), 0.1, jitter=0.25)
+    pos, gid, _ = lattice.generate()
+    nl = build_neighbor_list(pos, len(pos), 0.3, gid, lattice)
     vol = np.full(len(pos), 1e-3)
     loose = assemble_operator(pos, vol, nl, "FMFS", "wendland_quintic", 0.15, 0.1)
     limit = np.median(loose.cond)

@@ -16,7 +16,7 @@ def csr_only(op, f, scale=1.0):
     """The product with no row swept: every row by its columns."""
     out = np.full(op.n_rows, np.nan)
     product(np.arange(op.n_rows), op.ptr[:-1], op.end, op.col.view(np.uint32), op.vptr,
-            op.val, op.regular, op.template, f, out, scale)
+            op.val, op.uses_template, op.template, f, out, scale)
     return out
 
 
@@ -29,7 +29,7 @@ def test_stencil_rows_are_the_bulk_template_rows_and_the_sweep_gives_the_same_bi
     st = op.stencil
     # every template row away from the mirror faces lists its neighbours at fixed
     # offsets here (one rank, no ghosts): the stencil rows are the template rows
-    assert st.rows == int(np.count_nonzero(op.regular)) > 0
+    assert st.rows == int(np.count_nonzero(op.uses_template)) > 0
     assert st.hi - st.lo > stencil_rows.STRIP  # more than one strip
     f = field(pos)
     got = op.apply(f, np.full(op.n_rows, np.nan), 0.37)
@@ -53,9 +53,9 @@ def test_rows_that_leave_the_template_leave_the_stencil_rows():
     assert got.tobytes() == csr_only(op, f).tobytes()
     assert got.tobytes() == reference.apply(f, np.zeros(op.n_rows)).tobytes()
     # a new template: the stencil rows are found again, among the new template rows
-    other = np.flatnonzero(op.regular)[0]
+    other = np.flatnonzero(op.uses_template)[0]
     op.use_template(op.row(other)[1].copy())
-    assert np.all(op.regular[op.stencil.flags])
+    assert np.all(op.uses_template[op.stencil.flags])
     assert op.apply(f, np.zeros(op.n_rows)).tobytes() == csr_only(op, f).tobytes()
 
 

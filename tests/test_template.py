@@ -34,7 +34,7 @@ def lattice_case(jitter=0.0, n=15, h=1.5):
 
 def lattice_operator(scheme, jitter=0.0, n=15):
     lattice, pos, gid, vol, ijk, centre, mirror = lattice_case(jitter, n)
-    nl = build_neighbor_list(pos, len(pos), 3.0, gid)
+    nl = build_neighbor_list(pos, len(pos), 3.0, gid, lattice)
     op = assemble_operator(pos, vol, nl, scheme, "wendland_quintic", 1.5, 1.0, mirror=mirror)
     bulk = np.all((ijk >= 3) & (ijk <= n - 4), axis=1)
     return op, pos, vol, centre, bulk
@@ -44,7 +44,7 @@ def plain(op):
     """The same operator with no template (every row reads its own stored weights)."""
     other = copy.deepcopy(op)
     other.materialise(np.arange(other.n_rows))
-    assert not other.regular.any()
+    assert not other.uses_template.any()
     return other
 
 
@@ -59,7 +59,7 @@ def sheet_operator(template, n=(13, 15, 11), h=1.25, scheme="FMFS", coupling="pa
     ijk = lattice.indices(gid)
     surface = on_face | (ijk[:, 2] >= n[2] - 2)  # the top two layers too, as after removal
     centre = int(np.flatnonzero((ijk == np.array(n) // 2).all(axis=1))[0])
-    nl = build_neighbor_list(pos, len(pos), 2.0 * h, gid)
+    nl = build_neighbor_list(pos, len(pos), 2.0 * h, gid, lattice)
     op = assemble_operator(pos, vol, nl, scheme, "wendland_quintic", h, 1.0,
                            surface_rows=surface, mirror=(lattice.lo, lattice.hi),
                            coupling_rule=coupling,
@@ -71,7 +71,7 @@ def sheet_operator(template, n=(13, 15, 11), h=1.25, scheme="FMFS", coupling="pa
 
 
 def assert_same_operator(a, b):
-    np.testing.assert_array_equal(a.regular, b.regular)
+    np.testing.assert_array_equal(a.uses_template, b.uses_template)
     np.testing.assert_array_equal(a.template, b.template)
     assert a.weights().tobytes() == b.weights().tobytes()
     np.testing.assert_array_equal(a.fallback, b.fallback)
@@ -84,7 +84,7 @@ def test_bulk_rows_join_the_template_with_their_own_weights_to_round_off(scheme)
     op, pos, vol, centre, bulk = lattice_operator(scheme)
     before = op.weights()
     joined = op.use_template(op.row(centre)[1].copy())
-    assert op.regular[bulk].all() and joined >= bulk.sum()
+    assert op.uses_template[bulk].all() and joined >= bulk.sum()
     scale = np.abs(op.template).max()
     assert np.abs(op.weights() - before).max() <= TEMPLATE_TOLERANCE * scale
     f = np.sin(0.3 * pos[:, 0]) * np.cos(0.2 * pos[:, 1]) + pos[:, 2] ** 2
@@ -99,8 +99,8 @@ def test_a_rebuilt_row_leaves_the_template():
     alive[centre] = False
     rows = np.append(op.row(centre)[0], centre).astype(np.int64)
     op.rebuild_rows(rows, pos, vol, alive, np.zeros(rows.size, dtype=np.bool_))
-    assert not op.regular[rows].any()
-    assert op.regular[bulk].sum() == bulk.sum() - rows.size
+    assert not op.uses_template[rows].any()
+    assert op.uses_template[bulk].sum() == bulk.sum() - rows.size
     f = pos[:, 0] * pos[:, 1] + 0.5 * pos[:, 2] ** 2
     lap = op.apply(f, np.zeros(len(f)))
     np.testing.assert_array_equal(lap, plain(op).apply(f, np.zeros(len(f))))
@@ -110,7 +110,7 @@ def test_a_rebuilt_row_leaves_the_template():
 def test_on_a_jittered_cloud_only_the_template_row_joins():
     op, pos, vol, centre, bulk = lattice_operator("FMFS", jitter=0.25)
     assert op.use_template(op.row(centre)[1].copy()) == 1
-    assert op.regular[centre]
+    assert op.uses_template[centre]
 
 
 @pytest.mark.parametrize("h", [1.25, 1.5])
@@ -120,7 +120,7 @@ def test_the_assembly_that_skips_template_rows_gives_the_same_operator_bit_for_b
     monkeypatch.setattr(template_rows, "SAMPLE", sample)
     full, pos, vol, centre, surface = sheet_operator(False, h=h)
     fast, *_ = sheet_operator(True, h=h)
-    assert 0 < np.count_nonzero(fast.regular) < fast.n_rows
+    assert 0 < np.count_nonzero(fast.uses_template) < fast.n_rows
     assert_same_operator(full, fast)
     f = np.sin(0.3 * pos[:, 0]) * np.cos(0.2 * pos[:, 1]) + pos[:, 2] ** 2
     assert (fast.apply(f, np.zeros(len(f))).tobytes()
@@ -129,8 +129,8 @@ def test_the_assembly_that_skips_template_rows_gives_the_same_operator_bit_for_b
     # every row that joins by its geometry is one that assembling it would make join
     like = template_rows.like_template(fast, pos, vol, np.arange(fast.n_rows),
                                        {**_template_of(full, pos, vol, centre)})
-    assert like.sum() > 0 and full.regular[like].all()
-    assembled = ~fast.regular
+    assert like.sum() > 0 and full.uses_template[like].all()
+    assembled = ~fast.uses_template
     np.testing.assert_array_equal(fast.cond[assembled], full.cond[assembled])
     assert np.all(np.abs(fast.cond - full.cond) <= 1e-12 * full.cond)
 
@@ -156,9 +156,9 @@ def test_a_row_like_the_template_that_is_not_makes_every_such_row_assembled(monk
 def test_template_rows_store_no_weights():
     op, pos, vol, centre, surface = sheet_operator(True, n=(21, 21, 21))
     lengths = op.end - op.ptr[:-1]
-    stored = int(lengths[~op.regular].sum())
+    stored = int(lengths[~op.uses_template].sum())
     assert op.used == stored and stored < 0.8 * op.nnz
-    assert np.all(op.vptr[op.regular] == -1)
+    assert np.all(op.vptr[op.uses_template] == -1)
     # the assembly reserved room for the rows it assembled, no more (the checked ones)
     assert op.val.nbytes <= 8 * (stored + op.nnz // template_rows.SAMPLE + lengths.max())
     op.pack()
@@ -189,22 +189,22 @@ def test_rebuilt_and_recoupled_template_rows_get_storage():
     alive = np.ones(len(pos), dtype=np.bool_)
     alive[centre] = False
     rows = np.append(op.row(centre)[0], centre).astype(np.int64)
-    assert op.regular[rows].all()
+    assert op.uses_template[rows].all()
     used = op.used
     for o in (op, reference):
         o.rebuild_rows(rows, pos, vol, alive, np.zeros(rows.size, dtype=np.bool_))
-    assert not op.regular[rows].any() and np.all(op.vptr[rows] >= 0)
+    assert not op.uses_template[rows].any() and np.all(op.vptr[rows] >= 0)
     assert op.used == used + int(np.sum(op.end[rows] - op.ptr[rows]))
     assert op.weights().tobytes() == reference.weights().tobytes()
     # a re-coupled template row starts from the template's weights: a neighbour of a
     # template row turns surface, the row's cross pair takes the pair scheme's weight
-    other = np.flatnonzero(op.regular)[0]
+    other = np.flatnonzero(op.uses_template)[0]
     before = op.row(other)[1].copy()
     neighbour = op.row(other)[0][0]
     for o in (op, reference):
         o.column_set[neighbour] = 1
         o.recouple(np.array([other]), pos, vol)
-    assert not op.regular[other] and op.vptr[other] >= 0
+    assert not op.uses_template[other] and op.vptr[other] >= 0
     after = op.row(other)[1]
     assert after[0] != before[0] and np.array_equal(after[1:], before[1:])
     assert op.weights().tobytes() == reference.weights().tobytes()

@@ -33,7 +33,7 @@ from psph.cases.base import Case, register
 from psph.cases import base
 from psph.config.pulse import GaussianPulse
 from psph.numerics.kernels import SUPPORT_FACTOR
-from psph.numerics.operator import conditioning
+from psph.numerics.conditioning import conditioning
 from psph.numerics.schemes.stability import ONE_SIDED_SCHEMES, any_cut_support, near_faces
 from psph.stepping.discretisation import Plan, Rows, build, discretise
 from psph.stepping.simulation import Simulation
@@ -122,8 +122,7 @@ class PulseCase(Case):
             "L2": math.sqrt(comm.sum(float(np.dot(error, error))) / count),
             "Linf": comm.max(float(np.abs(error).max(initial=0.0))),
             "nnz": comm.sum(summary["nnz"]),
-            "memory_operator": comm.sum(sum(a.nbytes for a in (
-                op.ptr, op.end, op.col, op.val, op.vptr, op.template))),
+            "memory_operator": comm.sum(op.storage_bytes()),
             "memory_neighbors": comm.sum(self.built.neighbor_bytes),
             "fallback": comm.sum(summary["fallback"]),
             "cond_max": comm.max(summary["cond_max"]),

@@ -32,7 +32,6 @@ from psph.cases.base import Case, register
 from psph.config.sheet import Sheet
 from psph.numerics.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
                            own_is_pair, row_sets)
-from psph.numerics.csr import rows_with_marked_column
 from psph.stepping.diagnostics import EnergyLedger, TimeSeries
 from psph.physics.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results
@@ -114,7 +113,7 @@ class SheetCase(Case):
         op = self.sim.operator
         p = self.sim.particles
         op.rebuild_rows(rows, p.positions, p.volume, alive, self.surface_flags(rows))
-        if op.own is None:  # the averaged rows are recorded once averaged (average_rows)
+        if not op.averaged:  # the averaged rows are recorded once averaged (average_rows)
             self.reporter.rebuilt_rows_bound(op.stability_bound(rows))
 
     def couple_rows(self):
@@ -141,7 +140,7 @@ class SheetCase(Case):
         scheme; ``record``: keep the stable step's record of the changed rows."""
         sim = self.sim
         op = sim.operator
-        sets = op.column_set[rows]
+        sets = op.sets_of(rows)
         alive = self.label != labels.REMOVED
         for row_set in (INTERIOR_SET, SURFACE_SET):
             chosen = rows[sets == row_set]
@@ -281,21 +280,18 @@ class SheetCase(Case):
         op = sim.operator
         n = sim.particles.n_owned
         alive = self.label != labels.REMOVED
-        before = op.column_set.copy()
-        op.column_set[:n] = np.where(alive[:n], row_sets(None, self.surface_flags(np.arange(n))),
-                                     NO_ROW)
-        sim.halo.update(op.column_set)
-        flipped = (before != op.column_set) & (op.column_set >= 0)
-        lost = rows_with_marked_column(op.ptr, op.end, op.col, ~alive)
-        listing = (rows_with_marked_column(op.ptr, op.end, op.col, flipped)
-                   if op.coupling == "pairs" else np.zeros(op.n_rows, dtype=np.bool_))
+        sets = np.where(alive[:n], row_sets(None, self.surface_flags(np.arange(n))), NO_ROW)
+        flipped = op.assign_sets(sets, sim.halo.update)
+        lost = op.rows_with_column(~alive)
+        listing = (op.rows_with_column(flipped) if op.coupling == "pairs"
+                   else np.zeros(op.n_rows, dtype=np.bool_))
         rows = np.flatnonzero(lost | ~alive[:n] | flipped[:n])
         op.rebuild_rows(rows, sim.particles.positions, sim.particles.volume, alive,
                         self.surface_flags(rows))
-        op.flipped[:] = False
+        op.forget_changed_sets()
         listing[rows] = False
         self._recouple(np.flatnonzero(listing), record=False)
-        if op.own is not None:
+        if op.averaged:
             average(op, sim.halo, sim.particles.volume, sim.particles.gid)
         for source in sim.sources:
             source.refresh()

@@ -26,7 +26,7 @@ from numba import njit
 from psph.geometry import labels
 from psph.geometry.labels import REMOVED
 from psph.log import logger
-from psph.numerics.operator import conditioning
+from psph.numerics.conditioning import conditioning
 
 
 class SheetReport:

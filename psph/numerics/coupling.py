@@ -246,7 +246,7 @@ def average(op, halo, volume, gid) -> np.ndarray:
     if halo is not None:
         halo.update(touched)
     hit = np.zeros(n, dtype=np.bool_)  # owned rows whose slots this call wrote
-    if op.regular.any():  # the rows this call can write need storage of their own
+    if op.uses_template.any():  # the rows this call can write need storage of their own
         op.materialise(np.flatnonzero(op.touched
                                       | rows_with_marked_column(op.ptr, op.end, op.col, touched)))
     _average_owned(op.ptr, op.end, op.col, op.own, volume, op.val, op.vptr,

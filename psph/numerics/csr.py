@@ -79,14 +79,14 @@ def scatter_rows(sub_ptr, sub_val, ptr, val, rows):
 
 
 @njit(cache=True)
-def gershgorin(ptr, end, vptr, val, regular, t, rows):
+def gershgorin(ptr, end, vptr, val, uses_template, t, rows):
     bound = 0.0
     for n in range(rows.shape[0]):
         i = rows[n]
         s = 0.0
         a = 0.0
         length = end[i] - ptr[i]
-        if regular[i]:
+        if uses_template[i]:
             for m in range(length):
                 s += t[m]
                 a += abs(t[m])
@@ -99,8 +99,8 @@ def gershgorin(ptr, end, vptr, val, regular, t, rows):
 
 
 @njit(cache=True)
-def match_rows(ptr, end, w, wptr, rows, t, tolerance, regular):
-    """Mark in ``regular`` those of ``rows`` whose weights (row ``i``'s from
+def match_rows(ptr, end, w, wptr, rows, t, tolerance, uses_template):
+    """Mark in ``uses_template`` those of ``rows`` whose weights (row ``i``'s from
     ``w[wptr[i]]`` on) are as many as the template ``t``'s, each within ``tolerance``."""
     m = t.shape[0]
     for n in range(rows.shape[0]):
@@ -114,7 +114,7 @@ def match_rows(ptr, end, w, wptr, rows, t, tolerance, regular):
                 ok = False
                 break
         if ok:
-            regular[i] = True
+            uses_template[i] = True
 
 
 @njit(cache=True)
@@ -136,19 +136,19 @@ def move_rows(ptr, end, vptr, val, rows, new_vptr, new_val):
 
 
 @njit(cache=True)
-def slot_weights(ptr, end, vptr, val, regular, t, out):
+def slot_weights(ptr, end, vptr, val, uses_template, t, out):
     """Every row's weights at its slots (``out`` aligned with the columns)."""
     for i in range(end.shape[0]):
         for k in range(end[i] - ptr[i]):
-            out[ptr[i] + k] = t[k] if regular[i] else val[vptr[i] + k]
+            out[ptr[i] + k] = t[k] if uses_template[i] else val[vptr[i] + k]
 
 
 @njit(cache=True)
-def product(rows, starts, stops, col, vptr, val, regular, t, x, out, scale):
+def product(rows, starts, stops, col, vptr, val, uses_template, t, x, out, scale):
     # Unsigned indices (col is viewed as uint32) spare every load a negative-index
     # wrap-around check: 1.3 instead of 0.6 G nonzeros/s on one core here. Four partial
     # sums break the add chain; their order depends only on the row's column order
-    # (global-id order), so results stay independent of the rank count. A regular row
+    # (global-id order), so results stay independent of the rank count. A uses_template row
     # reads its weights from the template t (in cache), the others from their storage in
     # val (from vptr[i] on): the same values into the same partial sums as one array of
     # weights per slot, so the same bits. The two loops stay separate: one loop over a
@@ -170,7 +170,7 @@ def product(rows, starts, stops, col, vptr, val, regular, t, x, out, scale):
         s3 = 0.0
         k = np.uint64(starts[n])
         stop = np.uint64(stops[n])
-        if regular[i]:
+        if uses_template[i]:
             m = zero
             while k + four <= stop:
                 s0 += t[m] * (x[col[k]] - xi)

@@ -37,10 +37,10 @@ from psph import require
 from psph.numerics import coupling
 from psph.numerics import stencil_rows
 from psph.numerics import template_rows
-from psph.numerics.csr import (compact, compact_rows, concatenated_ranges, gather_rows, gershgorin,
-                      ghost_rows, row_slots, scatter_rows)
+from psph.numerics.csr import (compact, compact_rows, concatenated_ranges, gather_rows,
+                               gershgorin, ghost_rows, neighbours_of, row_slots,
+                               rows_with_marked_column, scatter_rows)
 from psph.numerics.kernels import SUPPORT_FACTOR, kernel_id
-from psph.numerics.csr import neighbours_of
 from psph.numerics.schemes import CORRECTED, scheme_name
 from psph.numerics.schemes import pse
 from psph.numerics.schemes.assemble import assemble_weights
@@ -73,8 +73,8 @@ class LaplacianOperator(WeightStorage):
     mirror: tuple | None = None  # (lo, hi): box faces that reflect
     blend: float = 0.0  # fraction of blend_scheme blended into interior rows (stability)
     blend_scheme: str = FALLBACK_SCHEME
-    template: np.ndarray | None = None  # weights shared by the regular rows (none: empty)
-    regular: np.ndarray | None = None  # bool per owned row: its weights are the template's
+    template: np.ndarray | None = None  # weights shared by the template rows (none: empty)
+    uses_template: np.ndarray | None = None  # bool per owned row: its weights are the template's
     blend_fallback: np.ndarray | None = None  # bool per owned row: the blend's partner fell back
     coupling: str = "rows"  # "pairs", "average": pairs share one conductance (psph.numerics.coupling)
     column_set: np.ndarray | None = None  # int8 per local particle: 0 interior, 1 surface, -1
@@ -87,8 +87,8 @@ class LaplacianOperator(WeightStorage):
         self.used = int(self.val.shape[0])  # val[used:] is free
         if self.template is None:
             self.template = np.zeros(0)
-        if self.regular is None:
-            self.regular = np.zeros(self.n_rows, dtype=np.bool_)
+        if self.uses_template is None:
+            self.uses_template = np.zeros(self.n_rows, dtype=np.bool_)
         if self.blend_fallback is None:
             self.blend_fallback = np.zeros(self.n_rows, dtype=np.bool_)
         self.flipped = np.zeros(self.n_rows, dtype=np.bool_)  # rows whose set changed
@@ -159,7 +159,7 @@ class LaplacianOperator(WeightStorage):
         """
         if rows is None:
             rows = np.arange(self.n_rows)
-        return float(gershgorin(self.ptr, self.end, self.vptr, self.val, self.regular,
+        return float(gershgorin(self.ptr, self.end, self.vptr, self.val, self.uses_template,
                                 self.template, np.asarray(rows, np.int64)))
 
     def rebuild_rows(self, rows, positions, volume, alive, surface):
@@ -187,7 +187,7 @@ class LaplacianOperator(WeightStorage):
         self.fallback[rows] = False
         self.blend_fallback[rows] = False
         compact_rows(self.ptr, self.end, self.col, live_rows, alive)
-        self.allocate(np.unique(rows[self.regular[rows]]))  # they leave the template
+        self.allocate(np.unique(rows[self.uses_template[rows]]))  # they leave the template
         sub_ptr, sub_col = gather_rows(self.ptr, self.end, self.col, live_rows, self.n_rows)
         w = np.zeros(sub_col.shape[0])
         self._assemble(positions, volume, sub_ptr, sub_col, live_rows, w)
@@ -247,6 +247,42 @@ class LaplacianOperator(WeightStorage):
         slots, _ = concatenated_ranges(ptr[ghosts], ptr[ghosts + 1])
         return np.union1d(rows, owners[slots])
 
+    def columns(self) -> tuple:
+        """``(ptr, end, col)``: row ``i`` lists the local particles ``col[ptr[i]:end[i]]``
+        (read by the kernels that walk the neighbour lists; written only here)."""
+        return self.ptr, self.end, self.col
+
+    def rows_with_column(self, marked) -> np.ndarray:
+        """Bool over the owned rows: which list a local particle that ``marked`` flags."""
+        return rows_with_marked_column(self.ptr, self.end, self.col, marked)
+
+    @property
+    def averaged(self) -> bool:
+        """Whether the pairs take the mean of their rows' conductances (``"average"``)."""
+        return self.own is not None
+
+    def sets_of(self, rows) -> np.ndarray:
+        """The sets of the local particles ``rows``: 0 interior, 1 surface, -1 no row."""
+        return self.column_set[rows]
+
+    def assign_sets(self, sets, exchange) -> np.ndarray:
+        """Give the owned rows the sets ``sets``, bring the ghosts' current with
+        ``exchange(array)`` (a halo update); bool over the local particles: which changed
+        to a live set."""
+        before = self.column_set.copy()
+        self.column_set[: self.n_rows] = sets
+        exchange(self.column_set)
+        return (before != self.column_set) & (self.column_set >= 0)
+
+    def forget_changed_sets(self) -> None:
+        """Start the record of rows whose set changed (read by the pair coupling) again."""
+        self.flipped[:] = False
+
+    def storage_bytes(self) -> int:
+        """Bytes of the operator's rows and weights."""
+        return sum(a.nbytes for a in (self.ptr, self.end, self.col, self.val, self.vptr,
+                                      self.template))
+
     def summary(self) -> dict:
         """Local counts and conditioning (reduce across ranks for global figures)."""
         c = self.cond[~np.isnan(self.cond)]
@@ -259,7 +295,7 @@ class LaplacianOperator(WeightStorage):
             "nnz": self.nnz,
             "fallback": int(np.count_nonzero(self.fallback)),
             "blend_fallback": int(np.count_nonzero(self.blend_fallback)),
-            "template_rows": int(np.count_nonzero(self.regular)),
+            "template_rows": int(np.count_nonzero(self.uses_template)),
             "cond_min": float(c.min()) if c.size else float("nan"),
             "cond_median": float(np.median(c)) if c.size else float("nan"),
             "cond_max": float(c.max()) if c.size else float("nan"),
@@ -277,23 +313,6 @@ def _ghost_to_rows(op):
     ptr = np.zeros(max(n_ghost, 0) + 1, dtype=np.int64)
     owners = ghost_rows(op.ptr, op.end, op.col, n_owned, ptr)
     return ptr, owners
-
-
-def conditioning(op, comm) -> dict:
-    """The distribution over all ranks of the correction matrices' 1-norm condition
-    numbers: ``min``, ``median``, ``max``, ``over_limit`` (above ``op.cond_limit``) and
-    ``fallback`` (rows that fell back to PSE), ``blend_fallback`` (rows whose blend
-    partner did); BSH and PSE rows count 1 (nothing to invert). Collective."""
-    parts = comm.gather(op.cond[~np.isnan(op.cond)])
-    stats = None
-    if comm.is_root:
-        c = np.concatenate(parts)
-        stats = ({"min": float(c.min()), "median": float(np.median(c)), "max": float(c.max()),
-                  "over_limit": int(np.count_nonzero(c > op.cond_limit))} if c.size else {})
-    stats = comm.bcast(stats)
-    stats["fallback"] = comm.sum(int(np.count_nonzero(op.fallback)))
-    stats["blend_fallback"] = comm.sum(int(np.count_nonzero(op.blend_fallback)))
-    return stats
 
 
 def assemble_operator(

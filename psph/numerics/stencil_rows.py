@@ -75,19 +75,19 @@ class Stencil:
         self._in_extra = np.zeros(n, dtype=np.bool_)  # the rows changed since the packing
         self._extra, self._n_extra = np.zeros(0, dtype=np.int64), 0  # sorted list, its size
         self.dirty = True  # packed at the first product
-        regular = np.flatnonzero(op.regular)
-        if regular.size == 0 or op.template.size == 0:
+        sharing = np.flatnonzero(op.uses_template)
+        if sharing.size == 0 or op.template.size == 0:
             return
         best = None  # the offsets of a bulk row: try three template rows, keep the best
         for q in (2, 1, 3):
-            row = int(regular[(q * regular.size) // 4])
+            row = int(sharing[(q * sharing.size) // 4])
             off = op.col[op.ptr[row]:op.end[row]].astype(np.int64) - row
             flags = np.zeros(n, dtype=np.bool_)
-            find(op.ptr, op.end, op.col, op.regular, off, flags)
+            find(op.ptr, op.end, op.col, op.uses_template, off, flags)
             count = int(np.count_nonzero(flags))
             if best is None or count > best[0]:
                 best = (count, off, flags)
-            if count >= 0.9 * regular.size:
+            if count >= 0.9 * sharing.size:
                 break
         self.count, self.off, self.flags = best
         self._span()
@@ -180,7 +180,7 @@ class Stencil:
         self._check(op, x)
         rows, starts, stops, packed = self.rest
         interleaved(self.lo, self.hi, self.off, op.template, x, out, scale, self.acc, rows,
-                    starts, stops, packed, op.vptr, op.val, op.regular, BLOCK)
+                    starts, stops, packed, op.vptr, op.val, op.uses_template, BLOCK)
         self._changed_rows(op, x, out, scale)
 
     def _check(self, op, x):
@@ -203,11 +203,11 @@ class Stencil:
             self.pack(op)
         col = op.col.view(np.uint32)
         if self.rest is None:  # no stencil rows: every row from the operator's arrays
-            product(self.every, op.ptr[:-1], op.end, col, op.vptr, op.val, op.regular,
+            product(self.every, op.ptr[:-1], op.end, col, op.vptr, op.val, op.uses_template,
                     op.template, x, out, scale)
             return
         rows, starts, stops, packed = self.rest
-        product(rows, starts, stops, packed, op.vptr, op.val, op.regular, op.template, x,
+        product(rows, starts, stops, packed, op.vptr, op.val, op.uses_template, op.template, x,
                 out, scale)
         self._changed_rows(op, x, out, scale)
 
@@ -216,16 +216,16 @@ class Stencil:
         extra = self.extra
         if extra.size:
             product(extra, op.ptr[extra], op.end[extra], op.col.view(np.uint32), op.vptr,
-                    op.val, op.regular, op.template, x, out, scale)
+                    op.val, op.uses_template, op.template, x, out, scale)
 
 
 @njit(cache=True)
-def find(ptr, end, col, regular, off, flags):
+def find(ptr, end, col, uses_template, off, flags):
     """Flag the template rows whose columns are ``i + off`` (all of them, in order)."""
     n = end.shape[0]
     m = off.shape[0]
     for i in range(n):
-        good = regular[i] and end[i] - ptr[i] == m
+        good = uses_template[i] and end[i] - ptr[i] == m
         if good:
             for k in range(m):
                 if np.int64(col[ptr[i] + k]) - i != off[k]:
@@ -236,20 +236,20 @@ def find(ptr, end, col, regular, off, flags):
 
 @njit(cache=True)
 def interleaved(lo, hi, off, t, x, out, scale, acc, rows, starts, stops, col, vptr, val,
-                regular, block):
+                uses_template, block):
     """The sweep over ``[lo, hi)`` and the CSR product of ``rows`` (sorted; their columns
     ``col[starts[n]:stops[n]]``), a block of ``block`` rows of the sweep, then the rows
     among them; the rows before ``lo`` first, those from ``hi`` on last."""
     p = np.searchsorted(rows, lo)
-    product(rows[:p], starts[:p], stops[:p], col, vptr, val, regular, t, x, out, scale)
+    product(rows[:p], starts[:p], stops[:p], col, vptr, val, uses_template, t, x, out, scale)
     for a in range(lo, hi, block):
         b = min(a + block, hi)
         sweep(a, b, off, t, x, out, scale, acc)
         q = np.searchsorted(rows, b)
-        product(rows[p:q], starts[p:q], stops[p:q], col, vptr, val, regular, t, x, out,
+        product(rows[p:q], starts[p:q], stops[p:q], col, vptr, val, uses_template, t, x, out,
                 scale)
         p = q
-    product(rows[p:], starts[p:], stops[p:], col, vptr, val, regular, t, x, out, scale)
+    product(rows[p:], starts[p:], stops[p:], col, vptr, val, uses_template, t, x, out, scale)
 
 
 @njit(cache=True)

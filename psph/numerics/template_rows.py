@@ -48,13 +48,13 @@ template's (a lattice position is rounded once or twice)."""
 class WeightStorage:
     """The weights of an operator's rows (a mixin of
     :class:`psph.numerics.operator.LaplacianOperator`): ``template`` for the template rows
-    (``regular``), ``val`` from ``vptr[i]`` on for the others; ``val[used:]`` is free."""
+    (``uses_template``), ``val`` from ``vptr[i]`` on for the others; ``val[used:]`` is free."""
 
     def row(self, i: int):
         """``(columns, weights)`` of row ``i`` (views: of the template for a template
         row)."""
         length = self.end[i] - self.ptr[i]
-        w = (self.template[:length] if self.regular[i]
+        w = (self.template[:length] if self.uses_template[i]
              else self.val[self.vptr[i] : self.vptr[i] + length])
         return self.col[self.ptr[i] : self.end[i]], w
 
@@ -62,7 +62,7 @@ class WeightStorage:
         """Every row's weights aligned with ``col`` (a new array of 8 B a slot: for
         analyses and tests)."""
         out = np.zeros(self.col.shape[0])
-        slot_weights(self.ptr, self.end, self.vptr, self.val, self.regular, self.template, out)
+        slot_weights(self.ptr, self.end, self.vptr, self.val, self.uses_template, self.template, out)
         return out
 
     def reserve(self, size: int):
@@ -81,7 +81,7 @@ class WeightStorage:
         self.reserve(total)
         self.vptr[rows] = self.used + np.cumsum(lengths) - lengths
         self.used += total
-        self.regular[rows] = False
+        self.uses_template[rows] = False
         stencil = getattr(self, "_stencil", None)
         if stencil is not None:  # their columns or weights are about to change
             stencil.leave(self, rows)
@@ -90,14 +90,14 @@ class WeightStorage:
         """The template rows among ``rows`` get storage holding the template's weights
         (so that they can change); they leave the template, with the same weights."""
         rows = np.unique(np.asarray(rows, dtype=np.int64))
-        rows = rows[self.regular[rows]]
+        rows = rows[self.uses_template[rows]]
         if rows.size:
             self.allocate(rows)
             fill_rows(self.ptr, self.end, self.vptr, self.val, rows, self.template)
 
     def pack(self):
         """Repack ``val`` to the rows that are not template rows, nothing free."""
-        keep = np.flatnonzero(~self.regular)
+        keep = np.flatnonzero(~self.uses_template)
         lengths = self.end[keep] - self.ptr[keep]
         vptr = np.full(self.n_rows, -1, dtype=np.int64)
         vptr[keep] = np.cumsum(lengths) - lengths
@@ -118,15 +118,15 @@ class WeightStorage:
         themselves rank-independent).
         """
         t = np.array(weights, dtype=np.float64, copy=True)  # never a view of self.val
-        self.materialise(np.flatnonzero(self.regular))  # the rows of an earlier template
-        self.regular = np.zeros(self.n_rows, dtype=np.bool_)
+        self.materialise(np.flatnonzero(self.uses_template))  # the rows of an earlier template
+        self.uses_template = np.zeros(self.n_rows, dtype=np.bool_)
         if t.size:
             match_rows(self.ptr, self.end, self.val, self.vptr, np.arange(self.n_rows), t,
-                       tolerance * float(np.max(np.abs(t))), self.regular)
+                       tolerance * float(np.max(np.abs(t))), self.uses_template)
         self.template = t
         self._stencil = None  # found again with the new template rows
         self.pack()
-        return int(np.count_nonzero(self.regular))
+        return int(np.count_nonzero(self.uses_template))
 
 
 def share_template(op, row, comm) -> int:
@@ -168,21 +168,21 @@ def assemble(op, positions, volume, rows, row, comm, tolerance, sample=SAMPLE) -
     like = like_template(op, positions, volume, rows, t)
     candidates = rows[like]
     checked = candidates[::sample] if sample else candidates[:0]
-    op.regular[candidates] = True
-    op.regular[checked] = False
+    op.uses_template[candidates] = True
+    op.uses_template[checked] = False
     op.cond[candidates] = t["cond"]
     op.fallback[candidates] = t["fallback"]
     op.blend_fallback[candidates] = t["blend_fallback"]
     chosen = np.union1d(rows[~like], checked)
     op.reserve(int(np.sum(op.end[chosen] - op.ptr[chosen])))
     _assemble_chunks(op, positions, volume, chosen, t, buf)
-    if not op.regular[checked].all():  # a row like the template that is not: assemble all
+    if not op.uses_template[checked].all():  # a row like the template that is not: assemble all
         rest = np.setdiff1d(candidates, checked)
-        op.regular[rest] = False
+        op.uses_template[rest] = False
         op.reserve(int(np.sum(op.end[rest] - op.ptr[rest])))
         _assemble_chunks(op, positions, volume, rest, t, buf)
     op._stencil = None  # found with these template rows
-    return int(np.count_nonzero(op.regular))
+    return int(np.count_nonzero(op.uses_template))
 
 
 def _assemble_range(op, positions, volume, a, b, chosen, buf):
@@ -205,8 +205,8 @@ def _assemble_chunks(op, positions, volume, chosen, t, buf):
             continue
         w = _assemble_range(op, positions, volume, a, b, part, buf)
         if t["weights"].size:
-            match_rows(buf, buf[1:], w, buf, part, t["weights"], t["tolerance"], op.regular)
-        keep = part[~op.regular[part]]
+            match_rows(buf, buf[1:], w, buf, part, t["weights"], t["tolerance"], op.uses_template)
+        keep = part[~op.uses_template[part]]
         op.allocate(keep)
         scatter_rows(buf, w, op.vptr, op.val, keep)
 

@@ -61,9 +61,9 @@ def colour_normals(pos, vol, ptr, end, col, label, rows, h, kernel, out):
 def normals(particles, operator, label, rows, kernel_name) -> np.ndarray:
     """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row."""
     out = np.zeros((len(rows), 4))
-    colour_normals(particles.positions, particles.volume, operator.ptr, operator.end,
-                   operator.col, label, np.asarray(rows, dtype=np.int64), operator.h,
-                   kernels.kernel_id(kernel_name), out)
+    colour_normals(particles.positions, particles.volume, *operator.columns(), label,
+                   np.asarray(rows, dtype=np.int64), operator.h, kernels.kernel_id(kernel_name),
+                   out)
     return out
 
 

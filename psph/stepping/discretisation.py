@@ -35,7 +35,7 @@ from psph.errors import SetupError, UnstableStep
 from psph.numerics.integrate import diffusion_time_step, make_integrator, plan_steps
 from psph.numerics.kernels import SUPPORT_FACTOR
 from psph.log import logger
-from psph.numerics.neighbours import build_lattice_neighbor_list
+from psph.numerics.neighbours import build_neighbor_list
 from psph.numerics.operator import assemble_operator, share_template
 from psph.parallel import distribute_lattice
 from psph.numerics.schemes.stability import blend_for, untreated_modes
@@ -141,9 +141,9 @@ def discretise(plan: Plan, comm, check=True):
         raise SetupError(f"parallel.slab_axis = {plan.parallel.slab_axis}: {exc}") from None
     rows = plan.rows(particles)
     t_lattice = time.perf_counter()
-    neighbors = build_lattice_neighbor_list(particles.positions, particles.n_owned, radius,
+    neighbors = build_neighbor_list(particles.positions, particles.n_owned, radius,
                                             particles.gid, plan.lattice)
-    neighbor_bytes = neighbors.ptr.nbytes + neighbors.col.nbytes
+    neighbor_bytes = neighbors.nbytes
     t_neighbors = time.perf_counter()
     blend = (blend_for(num.scheme, num.kernel, num.h_over_dx, plan.cloud) if num.stabilise
              else None)
@@ -161,7 +161,7 @@ def discretise(plan: Plan, comm, check=True):
         template=(rows.template, comm) if early else None,
     )
     del neighbors
-    if operator.own is not None:
+    if operator.averaged:
         average(operator, halo, particles.volume, particles.gid)
     if rows.use_template and not early:
         share_template(operator, rows.template, comm)

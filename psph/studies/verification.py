@@ -183,8 +183,8 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     a = math.radians(half_angle_deg)
     inside = r < (p[:, 2] - 10e-6) * math.tan(a)
     op = sim.operator
-    mark_candidates(op.ptr, op.end, op.col, np.arange(n), inside.astype(np.uint8),
-                           case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
+    mark_candidates(*op.columns(), np.arange(n), inside.astype(np.uint8),
+                    case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
     case.label[inside] = labels.REMOVED
     if method == "labels":
         alive = case.label != labels.REMOVED

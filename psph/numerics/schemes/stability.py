@@ -78,7 +78,7 @@ def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.nd
     lattice = Lattice((-m, -m, -m), (m, m, m), 1.0)
     positions, gid, _ = lattice.generate()
     centre = int(np.flatnonzero(np.all(np.abs(positions) < 1e-12, axis=1))[0])
-    neighbors = build_neighbor_list(positions, len(positions), 2.0 * h_over_dx, gid)
+    neighbors = build_neighbor_list(positions, len(positions), 2.0 * h_over_dx, gid, lattice)
     rows = np.zeros(len(positions), dtype=np.bool_)
     rows[centre] = True
     op = assemble_operator(positions, np.ones(len(positions)), neighbors, scheme, kernel,

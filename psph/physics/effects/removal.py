@@ -76,7 +76,7 @@ class Removal(Update):
                               field[gone] - material.initial_temperature))
         if self.pass_on and gone.size:  # the enthalpy above the threshold stays behind
             op = ctx.operator
-            energy -= _share_excess(gone, op.ptr, op.end, op.col, ctx.ijk, ctx.label,
+            energy -= _share_excess(gone, *op.columns(), ctx.ijk, ctx.label,
                                     self.molten, field, ctx.heat_capacity, self.threshold,
                                     self.excess)
         return [float(gone.size), energy]
@@ -97,8 +97,7 @@ class Removal(Update):
         ghosts = np.flatnonzero(molten[n:])
         check = op.rows_listing(gone, ghosts)  # the rows that may see a molten particle
         affected = self._affected  # all False between calls
-        mark_candidates(op.ptr, op.end, op.col, check, molten, label, ctx.ijk,
-                               self.nearest, affected)
+        mark_candidates(*op.columns(), check, molten, label, ctx.ijk, self.nearest, affected)
         hit = check[affected[check]]
         affected[hit] = False
         label[gone] = labels.REMOVED
