@@ -21,10 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-
+from psph.geometry import labels as lab
 from psph.geometry import workpiece
 from psph.io.hdf5 import read_snapshot
 from psph.config.scene import from_data
+from psph.physics.normals import VoidNormals
 
 LABEL_COLOURS = {0: "#c0392b", 1: "#f5f5f5", 2: "#f39c12"}  # interior, wall, surface
 
@@ -55,9 +56,9 @@ def normal_z(config, snap, lattice, rows):
     all_gid = np.concatenate([snap["gid"], removed])
     all_label = np.concatenate([snap["label"], np.full(removed.size, lab.REMOVED,
                                                        dtype=np.int8)])
-    normals = lab.VoidNormals(lattice, lattice.indices(all_gid),
-                              config.numerics.h_over_dx * lattice.dx, config.numerics.kernel,
-                              config.domain.is_solid)
+    normals = VoidNormals(lattice, lattice.indices(all_gid),
+                          config.numerics.h_over_dx * lattice.dx, config.numerics.kernel,
+                          config.domain.is_solid)
     return normals(all_label, rows)[:, 2]  # the live particles come first
 
 
