@@ -144,7 +144,7 @@ def pulse_part():
     start = time.perf_counter()
     for n, (s, k, h, dx, a, i, c) in enumerate(configs, 1):
         r = run(GaussianPulse.of(scheme=s, kernel=k, h_over_dx=h, dx=dx, arrangement=a,
-                              integrator=i, chi=c, auto_chi=True), comm)
+                                 integrator=i, chi=c, auto_chi=True), comm)
         rows.append(_pulse_row(r))
         _progress(comm, n, len(configs), start, f"pulse {s} {k} h={h} {a} dx={dx} {i}")
     _write(comm, "accuracy_cost_pulse.csv", PULSE_FIELDS, rows)

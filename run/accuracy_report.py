@@ -360,7 +360,7 @@ def markdown(pulse, sweep, laser, jit, elapsed) -> str:
                     v = [r[k] for r in sub]
                     return f"{statistics.median(v):.2f} ({min(v):.2f} - {max(v):.2f})"
                 runs = (f"{len(sub)} runs: " + "/".join(sorted({r["scheme"] for r in sub},
-                                                              key=SCHEMES.index))
+                                                               key=SCHEMES.index))
                         + ", " + "/".join(sorted({SHORT[r["kernel"]] for r in sub}))
                         + ", h = " + "/".join(f"{h:g}" for h in sorted({r["h_over_dx"]
                                                                         for r in sub})))

@@ -138,7 +138,7 @@ def plot(rows):
 
 def table(rows):
     lines = ["| scheme | " + " | ".join(f"{res} psph: wall (setup + loop) | {res} seed"
-                                      for res in RESOLUTIONS)
+                                        for res in RESOLUTIONS)
              + " |", "|---" * (1 + 2 * len(RESOLUTIONS)) + "|"]
     for scheme in SCHEMES:
         cells = []

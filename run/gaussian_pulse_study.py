@@ -47,7 +47,7 @@ def sweep(comm, schemes, progress):
                 for arrangement in ARRANGEMENTS:
                     for dx in DXS:
                         r = run(GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h,
-                                              arrangement=arrangement, dx=dx, auto_chi=True),
+                                                 arrangement=arrangement, dx=dx, auto_chi=True),
                                 comm)
                         r["chi"] = r["stability"]["chi"]
                         rows.append({k: r[k] for k in FIELDS})

@@ -69,12 +69,12 @@ def pulse_configs(dx):
         for h in H_OVER_DX:
             for scheme in SCHEMES:
                 yield GaussianPulse.of(scheme=scheme, kernel=kernel, h_over_dx=h, dx=dx,
-                                    integrator="rk4", auto_chi=True)
+                                       integrator="rk4", auto_chi=True)
     for scheme in ("CSPM", "ICSPM"):
         yield GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
-                            integrator="euler", auto_chi=True)
+                               integrator="euler", auto_chi=True)
         yield GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5, dx=dx,
-                            integrator="rk4", boundary_rows="scheme", stabilise=False)
+                               integrator="rk4", boundary_rows="scheme", stabilise=False)
 
 
 def seed_dashes(resolutions):

@@ -327,7 +327,7 @@ def schemes_section():
             "and 6 (serial, Wendland, h = 1.25 dx); its 1.6M runtimes are drawn in its figure 9 "
             "but not printed.", "",
             "| scheme | " + " | ".join(f"{res} psph: wall (set-up + loop) | {res} seed"
-                                      for res in resolutions) + " |",
+                                       for res in resolutions) + " |",
             "|---" * (1 + 2 * len(resolutions)) + "|"]
     for s in schemes:
         cells = []

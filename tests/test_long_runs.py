@@ -39,13 +39,13 @@ def test_a_jittered_pulse_stays_bounded_to_ten_times_the_benchmark(scheme, kerne
 @pytest.mark.parametrize("scheme", ("CSPM", "ICSPM"))
 def test_wide_cubic_cspm_and_icspm_stay_bounded_with_euler(scheme):
     r = long_pulse(GaussianPulse.of(scheme=scheme, kernel="cubic_spline", h_over_dx=1.5,
-                                 dx=0.5, integrator="euler"), SELF)
+                                    dx=0.5, integrator="euler"), SELF)
     assert violations(r) == []
 
 
 def test_without_the_treatments_the_same_run_blows_up():
     r = long_pulse(GaussianPulse.of(scheme="CSPM", kernel="cubic_spline", h_over_dx=1.5,
-                                 dx=0.5, boundary_rows="scheme", stabilise=False), SELF)
+                                    dx=0.5, boundary_rows="scheme", stabilise=False), SELF)
     assert r["max_rise"] > 0.1 and violations(r)
 
 

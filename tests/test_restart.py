@@ -199,7 +199,7 @@ BLADE = str(ROOT / "run" / "parts" / "drill_blade.toml")
     ("laser_27k", "100e-6", 50, 1), ("laser_27k", "100e-6", 50, 3), (BLADE, "36e-6", 30, 3)],
     ids=["box-1", "box-3", "mesh_part-3"])
 def test_a_run_checkpointed_on_two_ranks_goes_on_on_another_count(tmp_path, scene, end, every,
-                                                                 ranks):
+                                                                  ranks):
     """A job requeued onto other nodes: the checkpoint of a 2-rank run, continued on 1 or
     3 ranks, ends where the unbroken 2-rank run ends, for the box and for a part read
     from a mesh (whose particles that removal reached keep the void's normals). The

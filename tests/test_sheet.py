@@ -44,7 +44,7 @@ def test_flat_plate_converges_faster_with_mirror_walls():
 
 # --- energy balance (docs/laser-model.md) -----------------------------------------
 @pytest.mark.parametrize("scheme, integrator", [("BSH", "euler"), ("PSE", "euler"),
-                                                 ("PSE", "rk4")])
+                                                ("PSE", "rk4")])
 @pytest.mark.parametrize("all_effects", [False, True])
 def test_energy_balance_is_exact_with_one_conservative_scheme(scheme, integrator, all_effects):
     cfg = config("laser_27k", f"numerics.scheme={scheme}", f"numerics.surface_scheme={scheme}",

@@ -86,7 +86,7 @@ def test_a_chi_above_the_limit_is_refused_with_the_limit_in_the_message():
     with pytest.raises(SetupError, match=r"numerics\.chi = .* above the stability limit"):
         simulation(conduction_only(f"numerics.chi={1.1 * chi_stable!r}"), SELF)
     lowered = simulation(conduction_only(f"numerics.chi={1.1 * chi_stable!r}",
-                                               "numerics.auto_chi=true"), SELF).stability
+                                         "numerics.auto_chi=true"), SELF).stability
     assert 0.99 * chi_stable <= lowered["chi"] <= chi_stable
 
 

@@ -116,7 +116,7 @@ def test_on_a_jittered_cloud_only_the_template_row_joins():
 @pytest.mark.parametrize("h", [1.25, 1.5])
 @pytest.mark.parametrize("sample", [template_rows.SAMPLE, 1])
 def test_the_assembly_that_skips_template_rows_gives_the_same_operator_bit_for_bit(h, sample,
-                                                                                 monkeypatch):
+                                                                                   monkeypatch):
     monkeypatch.setattr(template_rows, "SAMPLE", sample)
     full, pos, vol, centre, surface = sheet_operator(False, h=h)
     fast, *_ = sheet_operator(True, h=h)

@@ -3,8 +3,8 @@
 A case (:class:`Case`) says only what differs between problems: its plan for the
 set-up (the lattice, which rows are fixed or get the surface scheme), its initial
 field, its effects and checks, what a step reports, and what the run returns. The rest
-is shared: :func:`psph.stepping.discretisation.build`, :class:`psph.stepping.simulation.Simulation` and
-:func:`psph.stepping.driver.run_loop`. A case is also an observer of its own loop (its
+is shared: :func:`psph.stepping.discretisation.build`,
+:class:`psph.stepping.simulation.Simulation` and :func:`psph.stepping.driver.run_loop`. A case is also an observer of its own loop (its
 ``finish`` computes the result), and a checkpoint component (``state`` /
 ``restore``).
 

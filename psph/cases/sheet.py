@@ -31,7 +31,7 @@ from psph.cases import sheet_report
 from psph.cases.base import Case, register
 from psph.config.sheet import Sheet
 from psph.numerics.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, flipped_columns,
-                           own_is_pair, row_sets)
+                                    own_is_pair, row_sets)
 from psph.stepping.diagnostics import EnergyLedger, TimeSeries
 from psph.physics.effects.base import Context, build as build_effects, registry as effect_registry
 from psph.io import results

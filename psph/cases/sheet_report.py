@@ -84,7 +84,7 @@ class SheetReport:
         st["spectral_bound"] *= bound / st["gershgorin_bound"]
         st["gershgorin_bound"] = bound
         st["chi_stable"] = st["stability_interval"] / (st["spectral_bound"]
-                                                      * self.case.lattice.dx**2)
+                                                       * self.case.lattice.dx**2)
         if st["chi"] > st["chi_stable"] and "unstable_from_step" not in st:
             st["unstable_from_step"] = sim.step_index
             if sim.comm.is_root:  # the same on every rank: say it once
@@ -202,7 +202,7 @@ class SheetReport:
             "labels": {labels.NAMES[k]: last.get(f"n_{labels.NAMES[k]}", 0)
                        for k in sorted(labels.NAMES)},
             "energy": {k: last.get(k, 0.0) for k in ("absorbed", "lost", "stored", "removed_energy",
-                                                      "residual", "relative_residual")},
+                                                     "residual", "relative_residual")},
             "extremes": dict(self.extremes),
             "stability": sim.stability,
             "conditioning": cond_stats,

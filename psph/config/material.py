@@ -88,8 +88,8 @@ class Material:
         require.positive(s, self, "density", "heat_capacity", "conductivity")
         require.temperature(s, self, "initial_temperature", "melting_temperature")
         require.non_negative(s, self, "solidus_temperature", "liquidus_temperature",
-                            "latent_heat_fusion", "boiling_temperature",
-                            "latent_heat_vaporisation")
+                             "latent_heat_fusion", "boiling_temperature",
+                             "latent_heat_vaporisation")
         for name in ("conductivity_table", "heat_capacity_table"):
             object.__setattr__(self, name, _table(s, name, getattr(self, name))
                                if getattr(self, name) else ())

@@ -189,6 +189,6 @@ def icosphere(level: int) -> tuple[np.ndarray, np.ndarray]:
             return middle[key]
 
         tri = [f for a, b, c in tri for f in ((a, mid(a, b), mid(c, a)), (b, mid(b, c), mid(a, b)),
-                                               (c, mid(c, a), mid(b, c)),
-                                               (mid(a, b), mid(b, c), mid(c, a)))]
+                                              (c, mid(c, a), mid(b, c)),
+                                              (mid(a, b), mid(b, c), mid(c, a)))]
     return np.array(points), np.array(tri, dtype=np.int64)

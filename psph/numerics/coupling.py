@@ -208,8 +208,8 @@ def own_is_pair(op, row_set) -> bool:
 
 
 def flipped_columns(op, halo, n_owned):
-    """After the owned rows' sets changed (:meth:`psph.numerics.operator.LaplacianOperator.rebuild_rows`),
-    exchange the sets through the halo (collective) and return ``(owned, ghosts)``: the
+    """After the owned rows' sets changed
+    (:meth:`psph.numerics.operator.LaplacianOperator.rebuild_rows`), exchange the sets through the halo (collective) and return ``(owned, ghosts)``: the
     live local particles whose set changed since the last call (ghosts numbered from 0
     at the first ghost)."""
     sets = op.column_set

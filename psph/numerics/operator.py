@@ -76,7 +76,7 @@ class LaplacianOperator(WeightStorage):
     template: np.ndarray | None = None  # weights shared by the template rows (none: empty)
     uses_template: np.ndarray | None = None  # bool per owned row: its weights are the template's
     blend_fallback: np.ndarray | None = None  # bool per owned row: the blend's partner fell back
-    coupling: str = "rows"  # "pairs", "average": pairs share one conductance (psph.numerics.coupling)
+    coupling: str = "rows"  # "pairs", "average": pairs share one conductance (numerics.coupling)
     column_set: np.ndarray | None = None  # int8 per local particle: 0 interior, 1 surface, -1
     own: np.ndarray | None = None  # "average": the rows' own weights, aligned with col
     vptr: np.ndarray | None = None  # int64 per row: its weights' start in val; -1: template
@@ -98,7 +98,8 @@ class LaplacianOperator(WeightStorage):
 
     @property
     def pair_scheme(self) -> str:
-        """The scheme of the cross pairs' shared weights (:func:`psph.numerics.coupling.pair_scheme`)."""
+        """The scheme of the cross pairs' shared weights
+        (:func:`psph.numerics.coupling.pair_scheme`)."""
         return coupling.pair_scheme(self.scheme, self.surface_scheme)
 
     @property

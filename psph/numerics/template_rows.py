@@ -62,7 +62,8 @@ class WeightStorage:
         """Every row's weights aligned with ``col`` (a new array of 8 B a slot: for
         analyses and tests)."""
         out = np.zeros(self.col.shape[0])
-        slot_weights(self.ptr, self.end, self.vptr, self.val, self.uses_template, self.template, out)
+        slot_weights(self.ptr, self.end, self.vptr, self.val, self.uses_template, self.template,
+                     out)
         return out
 
     def reserve(self, size: int):

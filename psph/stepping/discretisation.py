@@ -142,7 +142,7 @@ def discretise(plan: Plan, comm, check=True):
     rows = plan.rows(particles)
     t_lattice = time.perf_counter()
     neighbors = build_neighbor_list(particles.positions, particles.n_owned, radius,
-                                            particles.gid, plan.lattice)
+                                    particles.gid, plan.lattice)
     neighbor_bytes = neighbors.nbytes
     t_neighbors = time.perf_counter()
     blend = (blend_for(num.scheme, num.kernel, num.h_over_dx, plan.cloud) if num.stabilise

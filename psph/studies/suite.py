@@ -41,7 +41,7 @@ def _cases():
         ("absorbed_power", "Gaussian beam on a flat face", [(5e-6, 5e-5), (2.5e-6, 1e-5)],
          None, lambda c, dx: v.absorbed_power(c, dx)["error"]),
         ("stefan_one_phase", "front position at 20 us", [(2e-6, 5e-2), (1e-6, 2e-2),
-                                                          (0.5e-6, 3e-3)], 0.8,
+                                                         (0.5e-6, 3e-3)], 0.8,
          lambda c, dx: cf.stefan(c, dx)["error"]),
         ("steady_ablation", "front velocity", [(2.5e-6, 5e-3), (1.25e-6, 2e-3)], None,
          lambda c, dx: cf.ablation(c, dx)["error"]),

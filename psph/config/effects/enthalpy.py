@@ -1,4 +1,5 @@
-"""``[effects.enthalpy]``: latent heats and temperature-dependent properties (the model: :mod:`psph.physics.effects.enthalpy`)."""
+"""``[effects.enthalpy]``: latent heats and temperature-dependent properties
+(the model: :mod:`psph.physics.effects.enthalpy`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""``[effects.fixed_temperature]``: faces held at a fixed temperature (the model: :mod:`psph.physics.effects.fixed_temperature`)."""
+"""``[effects.fixed_temperature]``: faces held at a fixed temperature
+(the model: :mod:`psph.physics.effects.fixed_temperature`)."""
 
 from __future__ import annotations
 

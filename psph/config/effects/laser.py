@@ -22,7 +22,7 @@ class LaserParams:
     power: float = 100.0  # P_L, W
     absorptivity: float = 0.4  # a_L
     beam_radius: float = 25e-6  # r_b, m
-    offset_x: float = 0.0  # beam axis relative to the centre of the top face (a part's x-y extent), m
+    offset_x: float = 0.0  # beam axis from the centre of the top face (a part's x-y extent), m
     offset_y: float = 0.0
     start: float = 0.0  # pulse on for start <= t < end, s
     end: float = 150e-6

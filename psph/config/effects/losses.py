@@ -1,4 +1,5 @@
-"""``[effects.convection]`` and ``[effects.radiation]``: the surface losses' keys (the models: :mod:`psph.physics.effects.losses`)."""
+"""``[effects.convection]`` and ``[effects.radiation]``: the surface losses' keys (the
+models: :mod:`psph.physics.effects.losses`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""``[effects.removal]``: when a particle leaves, and which particles become surface (the model: :mod:`psph.physics.effects.removal`)."""
+"""``[effects.removal]``: when a particle leaves, and which particles become surface (the
+model: :mod:`psph.physics.effects.removal`)."""
 
 from __future__ import annotations
 

@@ -16,7 +16,8 @@ from psph.numerics.schemes._pairs import mirror_vectors, near_faces, pair
 
 @njit(cache=True)
 def assemble(pos, vol, ptr, col, rows, h, kernel, w, cond, mirror, lo, hi):
-    """BSH weights; with ``mirror`` the box faces reflect, as in :func:`psph.numerics.schemes.pse.assemble`."""
+    """BSH weights; with ``mirror`` the box faces reflect, as in
+    :func:`psph.numerics.schemes.pse.assemble`."""
     radius = 2.0 * h
     near = np.zeros((3, 2), dtype=np.bool_)
     images = np.empty((26, 3))

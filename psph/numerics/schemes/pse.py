@@ -53,8 +53,9 @@ def assemble(pos, vol, ptr, col, rows, h, scale, w, cond, mirror, lo, hi):
     """PSE weights over neighbour lists of radius ``2h``; ``scale`` is the constant ``c``.
 
     With ``mirror``, the box ``[lo, hi]`` reflects: each neighbour also counts through
-    its mirror images in the faces near the row (:func:`psph.numerics.schemes._pairs.mirror_vectors`), as if the
-    field were extended evenly across every face. That is an insulated (zero-flux)
+    its mirror images in the faces near the row
+    (:func:`psph.numerics.schemes._pairs.mirror_vectors`), as if the field
+    were extended evenly across every face. That is an insulated (zero-flux)
     face, reproduced to the order of the interior scheme, and the weights stay
     symmetric (``V_i w_ij = V_j w_ji``), so energy is still conserved. It needs the
     cell volumes (a face particle carries half its cell: the other half is its image).

@@ -3,7 +3,8 @@
 The protocol (what an effect may be, read, write and keep) is :mod:`psph.physics.effects.base`.
 Importing this package registers the built-in effects' models (their tables' schemas are
 :mod:`psph.config.effects`); they apply in the schemas' explicit order:
-``[effects.enthalpy]`` first, then ``[effects.laser]`` (:mod:`psph.physics.effects.laser`), ``[effects.convection]`` and
+``[effects.enthalpy]`` first, then ``[effects.laser]`` (:mod:`psph.physics.effects.laser`),
+``[effects.convection]`` and
 ``[effects.radiation]`` (:mod:`psph.physics.effects.losses`),
 ``[effects.fixed_temperature]`` (:mod:`psph.physics.effects.fixed_temperature`) and
 ``[effects.removal]`` (:mod:`psph.physics.effects.removal`); the enthalpy

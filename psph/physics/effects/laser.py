@@ -56,7 +56,6 @@ class Laser(Source):
     reads = ("label", "position")
     halo = ("label",)  # the void normals near a rank cut see the neighbour's labels
 
-
     def __init__(self, params: LaserParams, context):
         super().__init__(params, context)
         ctx = context
@@ -75,7 +74,7 @@ class Laser(Source):
         self.power = 0.0
         self.normal_z = np.zeros(0)
         self.void = VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel,
-                                       ctx.workpiece.exterior_void)
+                                ctx.workpiece.exterior_void)
         self._normal_z = np.full(n, np.nan)
         self._tops = self._surface = None  # the absorbers' candidates, made at first use
         self.refresh()
