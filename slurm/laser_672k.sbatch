@@ -8,7 +8,7 @@
 #SBATCH --requeue
 #SBATCH --open-mode=append
 #SBATCH --output=psph-laser-672k-%j.log
-# The seed's laser case at 672k particles (run/laser_672k.toml), with HDF5 snapshots every
+# The seed's laser case at 672k particles (psph/scenes/laser_672k.toml), with HDF5 snapshots every
 # 10 us and a checkpoint every 200 steps. Requeued jobs (preemption, node failure)
 # continue from the last checkpoint. Submit from the repository root after
 # `bash run/setup.sh`:  sbatch slurm/laser_672k.sbatch

@@ -15,7 +15,7 @@ shift 2
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 py=${PSPH_PYTHON:-$repo/.venv/bin/python}
 export NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+source "$repo/run/env.sh"   # Open MPI as root (harmless elsewhere)
 if [ -n "${SLURM_JOB_ID:-}" ] && command -v srun >/dev/null 2>&1; then
     launch=(srun --cpu-bind=cores)
 else

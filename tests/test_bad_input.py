@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-import os
 import subprocess
 import sys
 import time
@@ -23,11 +22,10 @@ from pathlib import Path
 
 import pytest
 
+from psph.studies.launch import mpi_env
+
 ROOT = Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1", "PY_COLORS": "0"}
-for _v in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMI_RANK", "PMIX_RANK", "SLURM_PROCID"):
-    ENV.pop(_v, None)  # a child started from an MPI test is not itself an MPI rank
+ENV = mpi_env()  # a child started from an MPI test is not itself an MPI rank
 LIMIT_S = 30.0
 SHEET = 'schema_version = 1\ncase = "sheet"\n[domain]\ndx = 5e-6\nlx = 20e-6\nly = 20e-6\nlz = 20e-6\n'
 

@@ -1,7 +1,6 @@
 """The command line and the scene files: runs, validation and bad input."""
 
 import json
-import os
 import pathlib
 import subprocess
 import sys
@@ -9,10 +8,10 @@ import sys
 import pytest
 
 from psph.config import scene
+from psph.studies.launch import mpi_env
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+ENV = mpi_env()
 
 
 def psph(*args, ranks=None, timeout=300):

@@ -2,7 +2,6 @@
 operator invariant, their choice by ``"auto"``, and their exchange on three ranks (a
 middle rank with two peers, whose ghost blocks do not start at the first ghost)."""
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +12,7 @@ import pytest
 from psph.numerics import coupling
 from psph.config.sheet import SheetNumerics
 from psph.parallel import world
+from psph.studies.launch import mpi_env
 from psph.studies.verification import config, only, simulation
 
 SELF = world().split(world().rank)
@@ -85,8 +85,7 @@ if comm.is_root:
 def test_three_ranks_match_one_rank_bitwise():
     """The middle rank has two peers: each pair with a ghost finds its slot through the
     right block."""
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-           "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
+    env = mpi_env()
     out = subprocess.run(["mpirun", "-n", "3", sys.executable, "-c",
                           THREE_RANKS.format(scheme="ICSPM")], cwd=ROOT, env=env,
                          capture_output=True, text=True, timeout=600)

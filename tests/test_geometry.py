@@ -208,7 +208,7 @@ def test_the_example_part_is_drilled_with_its_energy_closed(comm):
 @pytest.mark.parametrize("path", sorted((ROOT / "run" / "parts").glob("*.toml")),
                          ids=lambda p: p.name)
 def test_the_shipped_part_scenes_set_up(path, comm):
-    """Every scene under run/parts/ reads its part and sets up; its particles are the
+    """Every scene under examples/parts/ reads its part and sets up; its particles are the
     part's nodes and its template rows the bulk."""
     from psph.config import scene
     from psph.cases import base

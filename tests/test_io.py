@@ -21,6 +21,7 @@ from psph.io import hdf5
 from psph.io.hdf5 import read_snapshot
 from psph.geometry.labels import REMOVED
 from psph.parallel import world
+from psph.studies.launch import mpi_env
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -70,14 +71,10 @@ def test_large_blocks_are_written_in_several_calls(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_a_rank_whose_slab_melts_away_keeps_writing(tmp_path):
-    env = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-           "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
-    import os
-
     proc = subprocess.run(
         ["mpirun", "-n", "3", sys.executable, str(ROOT / "tests" / "probes" / "probe_empty_rank.py"),
          str(tmp_path / "o")], capture_output=True, text=True, timeout=300,
-        env={**os.environ, **env}, cwd=ROOT)
+        env=mpi_env(), cwd=ROOT)
     assert proc.returncode == 0, proc.stderr[-2000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     emptied = [s for s in report["snapshots"] if s["live_per_rank"][1] == 0]

@@ -1,5 +1,5 @@
 """Long runs of the hard cases stay bounded (issue 5, item 4; bounds in
-:mod:`psph.studies.boundedness`, the full-size runs in ``run/long_runs.py``).
+:mod:`psph.studies.boundedness`, the full-size runs in ``studies/long_runs.py``).
 
 Given the jittered Gaussian-pulse cloud (dx = 0.5, the outer layer fixed and cold),
 when a pulse runs without sources to t = 3.0, ten times the benchmark's end time, then

@@ -1,16 +1,15 @@
 """The MPI layer's guarantees that are checked from a serial run."""
 
-import os
 import pathlib
 import re
 import subprocess
 import sys
 
+from psph.studies.launch import mpi_env
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 MPIRUN = ["mpirun", "-n", "2"]
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1", "PY_COLORS": "0"}
+ENV = mpi_env()
 
 
 def test_a_test_failing_on_one_rank_fails_the_run_instead_of_hanging():

@@ -50,7 +50,7 @@ def test_the_wheel_contains_the_built_in_scenes(wheel):
     materials = sorted(p.name for p in (ROOT / "psph" / "materials").glob("*.toml"))
     assert len(materials) >= 2 and {f"psph/materials/{m}" for m in materials} <= set(names)
     assert "psph/config/sheet.py" in names and "psph/physics/effects/base.py" in names
-    assert not any(n.startswith(("tests/", "run/")) for n in names)
+    assert not any(n.startswith(("tests/", "run/", "benchmarks/", "studies/", "tools/", "examples/")) for n in names)
 
 
 def test_an_installed_psph_runs_its_scenes_from_any_directory(wheel, tmp_path):

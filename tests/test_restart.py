@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from psph.studies.launch import mpi_env
+
 ROOT = Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1"}
+ENV = mpi_env()
 ARGS = ["--set", "numerics.chi=0.02", "--set", "output.checkpoint_every=100",
         "--set", "output.interval=30e-6"]
 

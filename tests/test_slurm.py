@@ -1,16 +1,16 @@
 """The cluster job scripts: valid bash, existing scenes, and a command that works."""
 
-import os
 import re
 import subprocess
 from pathlib import Path
 
 import pytest
 
+from psph.studies.launch import mpi_env
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = sorted((ROOT / "slurm").glob("*.sbatch"))
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1", "RANKS": "2"}
+ENV = mpi_env(RANKS=2)
 ENV.pop("SLURM_JOB_ID", None)
 
 

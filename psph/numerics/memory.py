@@ -7,7 +7,7 @@ of its slab (owned and ghost) and the neighbours per particle:
 
 ``PROCESS_BASE`` is a Python process with numpy, numba and mpi4py loaded and the
 kernels compiled; the per-particle terms cover the lattice, the neighbour lists, the
-assembled weights and the set-up's scratch. ``run/memory_model.py`` measures the peaks
+assembled weights and the set-up's scratch. ``benchmarks/memory_model.py`` measures the peaks
 that runs report (27k to 672k particles, h/dx from 1 to 1.5, 1 and 2 ranks; the
 figures are in ``docs/performance.md``) and fits the model. With template rows (the
 sheet's default), which store no weights of their own and are never assembled into an

@@ -27,7 +27,7 @@ new template makes them be found again. The columns of the stencil rows stay sto
 the neighbour queries of removal and labels read them.
 
 tests/test_stencil.py checks that the product is bit for bit the CSR product, before
-and after rows leave; ``run/bench_conduction.py`` times it.
+and after rows leave; ``benchmarks/bench_conduction.py`` times it.
 """
 
 from __future__ import annotations

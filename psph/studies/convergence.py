@@ -10,7 +10,8 @@ One order estimator, :func:`power_law`: ``v(dx) = limit + coefficient dx^order``
   three resolutions fix the three parameters: the order solves
   ``(dx1^p - dx2^p) / (dx2^p - dx3^p) = (v2 - v1) / (v3 - v2)`` (``scipy.optimize.brentq``;
   ``log2(d12 / d23)`` when the dx halve), and more resolutions are fitted by least
-  squares (``scipy.optimize.curve_fit``, started from the three coarsest).
+  squares (``scipy.optimize.curve_fit``, started from the three coarsest's order and a
+  few others).
 
 Pure numpy and scipy on plain sequences: no MPI, no psph import, so the scripts, the
 docs builder and the tests share it.
@@ -58,21 +59,33 @@ def power_law(dx, values, limit=None) -> PowerLaw | None:
     order = np.argsort(-x)  # coarsest first
     x, v = x[order], v[order]
     p = _three_point_order(x[:3], v[:3])
-    if p is None:
-        return None
-    if len(x) > 3:
-        from scipy.optimize import curve_fit
-
+    if len(x) == 3:
+        if p is None:
+            return None
         lim, c = _linear_part(x, v, p)
+        return PowerLaw(p, lim, c)
+    return _least_squares(x, v, [p] if p is not None else [])
+
+
+def _least_squares(x, v, starts) -> PowerLaw | None:
+    """The least-squares power law over four or more resolutions (``curve_fit``), from
+    the three-point order and a few more starts; the best of them."""
+    from scipy.optimize import curve_fit
+
+    best = None
+    for p0 in [*starts, 0.5, 1.0, 2.0, 4.0]:
+        lim, c = _linear_part(x, v, p0)
         try:
-            (lim, c, p), _ = curve_fit(lambda h, a, b, q: a + b * h**q, x, v, p0=(lim, c, p),
+            (lim, c, p), _ = curve_fit(lambda h, a, b, q: a + b * h**q, x, v, p0=(lim, c, p0),
                                        bounds=((-np.inf, -np.inf, ORDERS[0]),
                                                (np.inf, np.inf, ORDERS[1])))
-        except RuntimeError:  # no convergence: keep the three-point law
-            pass
-        p = float(p)
-    lim, c = _linear_part(x, v, p)
-    return PowerLaw(float(p), float(lim), float(c))
+        except RuntimeError:  # no convergence from this start
+            continue
+        law = PowerLaw(float(p), *_linear_part(x, v, float(p)))
+        misfit = float(np.sum((law(x) - v) ** 2))
+        if best is None or misfit < best[0]:
+            best = (misfit, law)
+    return None if best is None else best[1]
 
 
 def _three_point_order(x, v) -> float | None:

@@ -1,5 +1,5 @@
 """Rightmost eigenvalues of assembled operators (ARPACK), for the growing-mode analyses
-of ``run/hard_spectra.py`` and ``tests/test_hard_spectra.py``.
+of ``studies/hard_spectra.py`` and ``tests/test_hard_spectra.py``.
 
 An operator ``L`` grows a mode whatever the time step when an eigenvalue has a positive
 real part; :func:`rightmost` gives the largest real part relative to the spectral

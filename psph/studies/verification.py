@@ -2,7 +2,7 @@
 
 Each function builds a small sheet from the shipped scenes, runs or sets it up, and
 returns the measured figures next to the exact ones. The tests assert on them and
-``run/laser_verification.py`` prints them for the docs.
+``studies/laser_verification.py`` prints them for the docs.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ the blend keeps the scheme's consistency there; the weights keep their sparsity,
 costs nothing per step. ``theta = 0`` for every scheme without growing modes.
 
 **Jittered clouds** (:func:`jittered_blend`). On a cloud jittered by +-0.25 dx, CSPM and
-ICSPM grow for *every* kernel and h (``run/hard_spectra.py``; ``docs/numerics.md``):
+ICSPM grow for *every* kernel and h (``studies/hard_spectra.py``; ``docs/numerics.md``):
 with the rows next to a fixed boundary given PSE, the rightmost eigenvalue is still
 +0.03 to +0.16 of the spectral radius, a real mode of the bulk. It lives on clusters
 of rows whose weight sum ``sum_j w_ij`` is small or negative, i.e. whose diagonal
@@ -161,4 +161,4 @@ def untreated_modes(scheme: str, kernel: str, h_over_dx: float, cloud: str, stab
     return (f"{scheme} with the {kernel} at h = {h_over_dx} dx has eigenvalues with a "
             f"positive real part in {' and '.join(left)}: modes that grow whatever the time "
             f"step (measured rates: docs/numerics.md, 'Growing modes on hard clouds', "
-            f"run/hard_spectra.py)")
+            f"studies/hard_spectra.py)")
