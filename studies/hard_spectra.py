@@ -14,7 +14,9 @@ radius (ARPACK, "LM"), the largest real part of any eigenvalue relative to it ("
 positive value is a mode that grows whatever the time step), and for a raw growing
 mode where its largest components sit: the median distance of its 10 largest entries
 from the box face, in dx. ``--half-width 5`` is the benchmark's own cloud (68,921
-particles, about 3 s an operator).
+particles, about 3 s an operator). ``--csv FILE`` also writes every operator's figures;
+``docs/results/hard_spectra.csv`` (the table of ``docs/numerics.md``, through the docs
+builder) is ``--half-width 5 --csv docs/results/hard_spectra.csv``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,11 @@ import numpy as np
 from psph.config.pulse import GaussianPulse
 from psph.parallel import world
 from psph.numerics.schemes import SCHEMES
+from psph.studies.results import write_rows
 from psph.studies.spectra import pulse_matrix, rightmost, spectral_radius
+
+FIELDS = ["kernel", "h_over_dx", "scheme", "raw_max_re", "raw_depth_dx", "shipped_max_re",
+          "one_sided_rows", "blend", "blend_scheme"]
 
 SELF = world().split(world().rank)
 
@@ -50,12 +56,14 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--half-width", type=float, default=1.5)
     p.add_argument("--jitter-seed", type=int, default=12345)
+    p.add_argument("--csv", help="write every operator's figures to this CSV")
     args = p.parse_args()
     print(f"cloud [-{args.half_width}, {args.half_width}]^3, dx = 0.25, jitter +-0.25 dx "
           f"(seed {args.jitter_seed}), outer layer fixed")
     print("| kernel | h/dx | scheme | raw: max Re(lambda) / radius | raw: depth of the mode (dx) "
           "| shipped: max Re(lambda) / radius | shipped treatment |")
     print("|---|---|---|---|---|---|---|")
+    rows = []
     for kernel in ("cubic_spline", "wendland_quintic"):
         for h_over_dx in (1.0, 1.25, 1.5):
             for scheme in SCHEMES:
@@ -71,6 +79,14 @@ def main():
                 depth = "-" if where is None else f"{where:.2f}"
                 print(f"| {kernel} | {h_over_dx} | {scheme} | {raw:+.2e} | {depth} | "
                       f"{fixed:+.2e} | {', '.join(what) or 'none'} |", flush=True)
+                rows.append({"kernel": kernel, "h_over_dx": h_over_dx, "scheme": scheme,
+                             "raw_max_re": raw, "raw_depth_dx": "" if where is None else where,
+                             "shipped_max_re": fixed,
+                             "one_sided_rows": int(op.surface.sum()) if op.surface.any() else 0,
+                             "blend": op.blend or 0, "blend_scheme": op.blend_scheme
+                             if op.blend else ""})
+    if args.csv:
+        write_rows(args.csv, FIELDS, rows)
 
 
 if __name__ == "__main__":
