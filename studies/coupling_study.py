@@ -25,11 +25,11 @@ makes the page.
 from __future__ import annotations
 
 import argparse
-import math
 import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
+from psph.studies.convergence import observed_order
 from psph.studies.results import machine, read_csv, write_rows
 
 SIZES = {"27k": "laser_27k", "203k": "laser_203k", "1600k": "laser_1600k"}
@@ -72,8 +72,8 @@ def spot(comm) -> list[dict]:
         for dx in SPOT_DX:
             r = gaussian_spot(comm, dx, 20e-6, f"numerics.coupling={coupling}",
                               f"numerics.scheme={scheme}")
-            order = (math.log(previous / r["error"]) / math.log(2.0)
-                     if previous and r["error"] > 0 else None)
+            order = (observed_order([2 * dx, dx], [previous, r["error"]], limit=0)
+                     if previous else None)
             previous = r["error"]
             rows.append({"scheme": scheme, "coupling": coupling, "resolved": r["coupling"],
                          "dx_um": dx * 1e6,

@@ -11,7 +11,6 @@ and mixed scheme pairs.
 
 from __future__ import annotations
 
-import math
 import pathlib
 
 import numpy as np
@@ -19,13 +18,15 @@ import numpy as np
 from psph.cases import run as run_case
 from psph.parallel import world
 from psph.studies import verification
+from psph.studies.convergence import observed_order
 from psph.studies.verification import config, only
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
 def order(a, b):
-    return math.log(a / b) / math.log(2.0)
+    """The observed order of an error ``a`` at dx and ``b`` at dx / 2."""
+    return observed_order([2.0, 1.0], [a, b], limit=0)
 
 
 def main():

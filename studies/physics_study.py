@@ -40,6 +40,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
+from psph.studies.convergence import front_velocity
 from psph.studies.results import job_walls, machine, write_rows
 
 SIZES = {"27k": ("5e-6", "1.5", "laser_27k"), "203k": ("2.5e-6", "1.5", "laser_203k"),
@@ -136,15 +137,6 @@ def from_run(out_dir, model, size, window):
                             "mean_depth_um": di * 1e6,
                             "axis_depth_um": float(r["penetration_depth"]) * 1e6}
                            for ti, di, r in zip(t, d, series)]
-
-
-def front_velocity(times, depths, lo, hi):
-    """``(slope, points)`` of the depth against time where it is within ``[lo, hi]``."""
-    t, d = np.asarray(times), np.asarray(depths)
-    inside = (d >= lo) & (d <= hi)
-    if np.count_nonzero(inside) < 3 or np.ptp(d[inside]) <= 0:
-        return None, int(np.count_nonzero(inside))
-    return float(np.polyfit(t[inside], d[inside], 1)[0]), int(np.count_nonzero(inside))
 
 
 def main():

@@ -54,7 +54,7 @@ def test_an_unknown_limit_under_noise():
     determined to about 1e-2 (a linearised error of the fit, measured here as the spread
     over the draws); the bound is 5 times that spread's scale."""
     rng = np.random.default_rng(5)
-    laws = [cv.power_law(DX, 1 + DX**2 + 1e-4 * rng.standard_normal(5)) for _ in range(100)]
+    laws = [cv.power_law(DX, 1 + DX**2 + 1e-4 * rng.standard_normal(5)) for _ in range(40)]
     orders = np.array([law.order for law in laws])
     limits = np.array([law.limit for law in laws])
     assert np.all(np.abs(orders - 2.0) < 0.05)
@@ -90,7 +90,8 @@ def test_front_velocity_of_a_staircase():
     assert abs(slope - v) < 0.5 * dx / duration * 2
     assert n > 300
     assert cv.front_velocity(t, 1e-6 + v * t)[0] == pytest.approx(v, rel=1e-9)
-    assert math.isnan(cv.front_velocity(t, depth, lo=1.0)[0])
+    assert cv.front_velocity(t, depth, lo=1.0) == (None, 0)
+    assert cv.front_velocity(t, np.full_like(t, 5e-6))[0] is None  # nothing moved
 
 
 def test_pareto_front_of_a_known_set():

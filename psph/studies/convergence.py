@@ -140,15 +140,16 @@ def halving_orders(dx, values) -> list[tuple[float, float | None]]:
     return out
 
 
-def front_velocity(times, depths, lo=-math.inf, hi=math.inf) -> tuple[float, int]:
+def front_velocity(times, depths, lo=-math.inf, hi=math.inf) -> tuple[float | None, int]:
     """``(slope, points)`` of the least-squares line through the ``depths`` within
     ``[lo, hi]`` against ``times``: a front's velocity, fitted over a band of depths so
-    that the steps of whole particles average out. ``(nan, n)`` with fewer than 2."""
+    that the steps of whole particles average out. The slope is None with fewer than 3
+    points in the band or none that moved."""
     t, d = np.asarray(times, float), np.asarray(depths, float)
     inside = (d >= lo) & (d <= hi)
     n = int(np.count_nonzero(inside))
-    if n < 2:
-        return math.nan, n
+    if n < 3 or np.ptp(d[inside]) <= 0:
+        return None, n
     return float(np.polyfit(t[inside], d[inside], 1)[0]), n
 
 

@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
 from psph.errors import SceneError
+from psph.studies.convergence import observed_order
 
 
 def _cases():
@@ -65,8 +65,8 @@ def run(comm, quick=False, log=None) -> list[dict]:
         start = time.perf_counter()
         for dx, tolerance in chosen:
             error = float(error_of(comm, dx))
-            order = (math.log(previous[1] / error) / math.log(previous[0] / dx)
-                     if previous and error > 0 and previous[1] > 0 else None)
+            order = (observed_order([previous[0], dx], [previous[1], error], limit=0)
+                     if previous else None)
             ok = bool(error <= tolerance and (least_order is None or order is None
                                               or order >= least_order))
             rows.append({"case": case, "quantity": quantity, "dx": dx, "error": error,
