@@ -80,3 +80,10 @@ def violations(r: dict) -> list[str]:
         out.append(f"energy rose by {r['energy_rise']:.3e} (bound "
                    f"{ENERGY_RISE[r['scheme']]:g})")
     return out
+
+
+# The laser runs' energy ledger over a long run (``studies/long_runs.py``): a residual
+# below ROUND_OFF is round-off (the averaged conductances) and has no drift bar; a larger
+# one may change by at most RESIDUAL_GROWTH of its value at half time over the second half.
+RESIDUAL_GROWTH = 0.1
+ROUND_OFF = 1e-12
