@@ -20,7 +20,7 @@ from psph.geometry.solid import Solid
 from psph.numerics.lattice import Lattice
 
 ROOT = Path(__file__).resolve().parent.parent
-BLADE = ROOT / "run" / "parts" / "drill_blade.toml"
+BLADE = ROOT / "examples" / "parts" / "drill_blade.toml"
 
 
 def _solid(corners, rotate=()):
@@ -205,7 +205,7 @@ def test_the_example_part_is_drilled_with_its_energy_closed(comm):
     assert s["energy"]["relative_residual"] < 1e-13
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "run" / "parts").glob("*.toml")),
+@pytest.mark.parametrize("path", sorted((ROOT / "examples" / "parts").glob("*.toml")),
                          ids=lambda p: p.name)
 def test_the_shipped_part_scenes_set_up(path, comm):
     """Every scene under examples/parts/ reads its part and sets up; its particles are the
@@ -266,7 +266,7 @@ def test_a_mesh_given_with_set_is_found_from_the_working_directory(tmp_path, mon
 
     from psph.config import scene
 
-    shutil.copy(ROOT / "run" / "parts" / "blade.stl", tmp_path / "part.stl")
+    shutil.copy(ROOT / "examples" / "parts" / "blade.stl", tmp_path / "part.stl")
     monkeypatch.chdir(tmp_path)
     cfg = scene.load("laser_27k", ["domain.mesh='part.stl'", "domain.units='mm'",
                                    "domain.lx=100e-6", "numerics.walls='one_sided'",

@@ -118,7 +118,7 @@ def test_render_snapshot_draws_the_cut(tmp_path, colour):
     comm = world().split(world().rank)
     short_run(tmp_path / "o", comm, "time.end=20e-6", "effects.laser.end=20e-6")
     png = tmp_path / f"{colour}.png"
-    proc = subprocess.run([sys.executable, str(ROOT / "run" / "render_snapshot.py"),
+    proc = subprocess.run([sys.executable, str(ROOT / "tools" / "render_snapshot.py"),
                            str(tmp_path / "o"), "--color", colour, "--frames", "3",
                            "--png", str(png)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr

@@ -123,7 +123,7 @@ def test_a_mesh_part_drilled_on_the_cut_matches_one_rank(comm):
     import psph
     from psph.studies.compare import beam_on_cut, compare_with_one_rank
 
-    scene = Path(__file__).resolve().parent.parent / "run" / "parts" / "drill_blade.toml"
+    scene = Path(__file__).resolve().parent.parent / "examples" / "parts" / "drill_blade.toml"
     config = psph.load(str(scene), ["time.end=40e-6", "effects.laser.end=40e-6"]).config
     report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
     assert report["removed"] > 500

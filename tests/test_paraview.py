@@ -25,7 +25,7 @@ def test_paraview_opens_the_series_and_counts_match(tmp_path):
     png = tmp_path / "last.png"
     for attempt in range(3):  # xvfb-run may hand over a display before Xvfb accepts on it
         proc = subprocess.run(["xvfb-run", "-a", "pvbatch",
-                               str(ROOT / "run" / "paraview_check.py"), str(tmp_path / "o"),
+                               str(ROOT / "tools" / "paraview_check.py"), str(tmp_path / "o"),
                                str(png)], capture_output=True, text=True, timeout=300)
         if "bad X server connection" not in proc.stderr + proc.stdout:
             break  # seen once in a loaded test run: the reading had passed, the window failed

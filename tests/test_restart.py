@@ -193,7 +193,7 @@ def mpirun(n, *args):
     return job.returncode, out, err
 
 
-BLADE = str(ROOT / "run" / "parts" / "drill_blade.toml")
+BLADE = str(ROOT / "examples" / "parts" / "drill_blade.toml")
 
 
 @pytest.mark.parametrize("scene, end, every, ranks", [
@@ -271,7 +271,7 @@ def test_a_checkpoint_of_a_changed_mesh_is_refused(tmp_path):
     import meshio
 
     for name in ("drill_blade.toml", "blade.stl"):
-        shutil.copy(ROOT / "run" / "parts" / name, tmp_path / name)
+        shutil.copy(ROOT / "examples" / "parts" / name, tmp_path / name)
     out = tmp_path / "out"
     code, _, err = mpirun(2, str(tmp_path / "drill_blade.toml"), "--out", str(out), "--set",
                           "time.end=8e-6", "--set", "output.checkpoint_every=5", "--set",
