@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import json
 
-from psph.kernels import KERNELS
-from psph.schemes import SCHEMES
+from psph.numerics.kernels import KERNELS
+from psph.numerics.schemes import SCHEMES
 from psph.studies.convergence import observed_order
 from psph.studies.results import FIGURES, RESULTS, read_csv
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import json
 
-from psph.schemes import SCHEMES
+from psph.numerics.schemes import SCHEMES
 from psph.studies.results import FIGURES, RESULTS, read_csv
 from psph.studies.seed import SEED
 
