@@ -6,15 +6,21 @@ Every message names what is wrong: the key, the value and the legal choices.
 - :class:`SetupError`: the scene is valid but cannot run on these ranks or this machine
   (exit status 2), with :class:`UnstableStep` for a time step above the stability limit;
 - :class:`WatchdogError`: the run produced a non-finite or out-of-bounds temperature
-  (exit status 3, after writing what was computed).
+  (exit status 3, after writing what was computed);
+- :class:`OutputError`: a file of the run could not be written, a full disk say (exit
+  status 4); the run's last complete checkpoint stays, for ``--restart``.
 
-Set-up errors are raised on every rank at once, with the same message.
+Each is raised on every rank at once, with the same message. Anything else one rank
+raises (a bug, a user's observer) ends every rank through the abort net
+(:mod:`psph.parallel.abort`) with status 1, or the status of its class above.
 """
 
 from __future__ import annotations
 
 EXIT_BAD_INPUT = 2
 EXIT_WATCHDOG = 3
+EXIT_OUTPUT = 4
+EXIT_FAULT = 1
 
 
 class SceneError(ValueError):
@@ -32,3 +38,8 @@ class UnstableStep(SetupError):
 
 class WatchdogError(RuntimeError):
     """The run produced a non-finite or out-of-bounds temperature."""
+
+
+class OutputError(RuntimeError):
+    """A file of the run could not be written (raised on every rank, with the same
+    message: the rank, the path, the cause and the free space there)."""

@@ -33,6 +33,9 @@ class Communicator:
         self.rank = self.comm.Get_rank()
         self.size = self.comm.Get_size()
         self.timers = defaultdict(float)
+        # a copy of the communicator for agreeing on outcomes (:meth:`settle`): its
+        # collectives never match the run's, whichever a rank that failed has skipped
+        self._side = self.comm.Dup() if self.size > 1 else None
 
     @property
     def is_root(self) -> bool:
@@ -91,6 +94,46 @@ class Communicator:
     def abort(self, code=1):
         self.comm.Abort(code)
 
+    def channel(self) -> Communicator:
+        """A new communicator over the same ranks (collective), whose collectives never
+        match this one's: the abort net meets there (:mod:`psph.parallel.abort`)."""
+        return Communicator(self.comm.Dup())
+
+    def free(self) -> None:
+        """Release a communicator made by :meth:`channel` (collective)."""
+        for c in (self._side, self.comm):
+            if c is not None and c != self.mpi.COMM_WORLD:
+                c.Free()
+        self._side = None
+
+    def settle(self, problem, timeout=None, code=1):
+        """Agree on an outcome (collective): every rank passes its ``problem`` (None: all
+        went well) and gets ``[(rank, code, problem), ...]`` of the ranks that had one,
+        lowest rank first (``[]``: none had).
+
+        It runs on a copy of the communicator, so a rank that failed before a collective
+        the others are in does not meet them there by mistake. A rank with a problem
+        waits at most ``timeout`` seconds for the others and then gets None: some rank
+        is stuck elsewhere (in a collective write it skipped, say) and only an abort
+        ends the run. A rank without one waits as long as it takes: the others are
+        either on their way or will abort."""
+        if self.size == 1:
+            return [(0, code, problem)] if problem is not None else []
+        comm = self._side if self._side is not None else self.comm
+        flag = np.array([1 if problem is not None else 0], dtype=np.int64)
+        anyone = np.zeros(1, dtype=np.int64)
+        t0 = time.perf_counter()
+        request = comm.Iallreduce(flag, anyone, op=self.mpi.MAX)
+        if problem is None or timeout is None:
+            request.Wait()
+        elif not _wait(request, timeout):
+            return None
+        self.timers["reductions"] += time.perf_counter() - t0
+        if not anyone[0]:
+            return []
+        every = comm.allgather((self.rank, code, problem) if problem is not None else None)
+        return [e for e in every if e is not None]
+
     def gather_by_gid(self, gid, values, root=0):
         """Gather owned ``values`` from every rank to ``root``, sorted by global id.
 
@@ -127,6 +170,19 @@ class Communicator:
             return self.max(node.Get_size())
         finally:
             node.Free()
+
+
+def _wait(request, timeout: float) -> bool:
+    """Wait for ``request`` at most ``timeout`` seconds (whether it completed)."""
+    deadline = time.monotonic() + timeout
+    spins = 0
+    while not request.Test():
+        if time.monotonic() > deadline:
+            return False
+        spins += 1
+        if spins > 1000:  # a short spin first: the others are usually about to arrive
+            time.sleep(0.001)
+    return True
 
 
 _WORLD = None
