@@ -4,8 +4,12 @@ SCENE is a scene file or the name of a built-in scene (``--list`` shows them); w
 one, the default scene runs: the seed's laser-drilling case at 27k particles.
 ``python -m psph verify`` runs every closed-form verification case (:mod:`psph.studies.suite`). Bad
 input prints one line ``psph: error: ...`` and exits with status 2 on every rank,
-before anything is written; a watchdog failure exits with status 3 after writing what
-was computed.
+before anything is written (a run whose files would not fit on the disk too); a
+watchdog failure exits with status 3 after writing what was computed; a file that
+cannot be written (a full disk) with status 4, the last checkpoint kept. Anything else
+that one rank raises ends every rank, within seconds, with one line
+``psph: error: rank R: <cause>`` and status 1 (:mod:`psph.parallel.abort`); ``--debug``
+adds the traceback.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from psph.errors import EXIT_BAD_INPUT, EXIT_WATCHDOG, SceneError, SetupError, WatchdogError
+from psph.errors import EXIT_BAD_INPUT, SceneError, SetupError
 
 DEFAULT_SCENE = "laser_27k"
 FLAGS = ("scheme", "kernel", "h_over_dx", "dx", "arrangement", "integrator", "chi", "out")
@@ -54,6 +58,8 @@ def parser() -> argparse.ArgumentParser:
                    help="validate the scene, set it up and check its stability, without "
                         "running it")
     p.add_argument("--list", action="store_true", help="list the built-in scenes and exit")
+    p.add_argument("--debug", action="store_true",
+                   help="print the full traceback of an error (also: PSPH_DEBUG=1)")
     return p
 
 
@@ -131,64 +137,75 @@ def main(argv=None) -> int:
             print(f"{name:24s} {path}")
         return 0
     from psph.parallel import launched, world
+    from psph.parallel.abort import guard
 
+    debug = args.debug if args is not None else "--debug" in argv
+    if not launched():  # a world of one: say bad input without starting MPI
+        try:
+            scene, restart = _checked(args, early)
+        except (SceneError, SetupError) as exc:
+            return _fail(None, str(exc), EXIT_BAD_INPUT)
+        comm = world()
+        return guard(comm, lambda: _run(scene, restart, args, comm), debug=debug)
+    comm = world()
+    return guard(comm, lambda: _run(*_agreed(args, early, comm), args, comm), debug=debug)
+
+
+def _checked(args, early):
+    """The scene and checkpoint of the command line, its files checked (one rank)."""
+    if early:
+        raise SceneError(early)
+    scene, restart = _load(args)
+    problem = _output_problem(scene, args)
+    if problem:
+        raise SceneError(problem)
+    return scene, restart
+
+
+def _agreed(args, early, comm):
+    """:func:`_checked` on every rank (the files on the root rank's view), agreed on
+    before anyone runs: every rank parses the same scene, so all exit together."""
     scene, restart, error = None, None, early
     if error is None:
         try:
             scene, restart = _load(args)
         except (SceneError, SetupError) as exc:
             error = str(exc)
-    if not launched():  # a world of one: say it without starting MPI
-        error = error or _output_problem(scene, args)
-        if error:
-            return _fail(None, error, EXIT_BAD_INPUT)
-    comm = world()
-    if error is None and comm.is_root:  # the root rank's view of the file system
+    if error is None and comm.is_root:
         error = _output_problem(scene, args)
-    # every rank parses the same scene; agree before anyone runs, so all exit together
     errors = [e for e in comm.allgather(error) if e]
     if errors:
-        return _fail(comm, errors[0], EXIT_BAD_INPUT)
+        raise SceneError(errors[0])
+    return scene, restart
+
+
+def _run(scene, restart, args, comm) -> int:
+    """Set up and run (or ``--check``) the scene: the exit status; any error goes to the
+    abort net (:mod:`psph.parallel.abort`), which ends every rank with one line."""
     from psph.cases import base
+    from psph.io import disk
 
-    try:
-        case, sim = base.prepare(scene.config, comm)
-        if args.check:
-            line = case.check_summary(sim)  # collective
-            if comm.is_root:
-                print(f"{scene.name}: {line}")
-            return 0
-        result = base.execute(case, sim, restart=restart, progress=None)
-    except (SceneError, SetupError) as exc:  # raised on every rank alike
-        return _fail(comm, str(exc), EXIT_BAD_INPUT)
-    except WatchdogError as exc:
-        return _fail(comm, str(exc), EXIT_WATCHDOG)
-    except MemoryError:  # above the estimate (psph.numerics.memory): say so, and end every rank
-        _fail(comm if comm.size == 1 else None,
-              f"out of memory on rank {comm.rank} during the run of {scene.name}; use a "
-              f"coarser dx, a smaller numerics.h_over_dx or more nodes", EXIT_BAD_INPUT)
-        if comm.size > 1:
-            comm.abort(EXIT_BAD_INPUT)
-        return EXIT_BAD_INPUT
-    except BaseException:  # a bug on one rank would leave the others waiting forever
-        if comm.size > 1:
-            import traceback
-
-            traceback.print_exc()
-            sys.stderr.flush()
-            comm.abort(1)
-        raise
+    case, sim = base.prepare(scene.config, comm)
+    if args.check:
+        lines = [case.check_summary(sim), base.disk_need(case, sim)]  # collective
+        if comm.is_root:
+            print("\n".join(f"{scene.name}: {line}" for line in lines if line))
+        return 0
+    result = base.execute(case, sim, restart=restart, progress=None,
+                          announce=lambda line: print(f"{scene.name}: {line}", flush=True))
     if comm.is_root:
         print(case.report(result, scene.name))
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump(case.json_result(result), f, indent=2, default=float)
+    if args.json:
+        text = json.dumps(case.json_result(result), indent=2, default=float)
+        disk.write(comm, "json", args.json, lambda: Path(args.json).write_text(text))
     return 0
 
 
 def _fail(comm, message, code) -> int:
     if comm is None or comm.is_root:
-        print(f"psph: error: {' '.join(str(message).split())}", file=sys.stderr)
+        from psph.parallel.abort import say
+
+        say(message)
     return code
 
 

@@ -8,6 +8,15 @@
 ``run`` works on one rank or under ``mpirun`` (pass a sub-communicator as ``comm`` to
 run on part of the world); every rank gets the same summary and series, and the
 fields (gathered by global id) on the root rank.
+
+Under MPI, ``run``, ``resume`` and ``prepare`` work inside the abort net
+(:mod:`psph.parallel.abort`): an error raised on every rank together (bad input, a
+watchdog stop, a full disk: :mod:`psph.errors`) is raised again on every rank, and
+anything one rank raises alone (a bug, an observer of yours) ends every rank within
+seconds with one line ``psph: error: rank R: <cause>`` and an MPI Abort, instead of
+leaving the others waiting forever. ``abort_on_error=False`` leaves the net out: then
+every error is raised where it happens, and a rank that raises alone leaves the others
+waiting (for callers with a net of their own).
 """
 
 from __future__ import annotations
@@ -33,41 +42,56 @@ def _config(scene, out):
     return config
 
 
+def _netted(comm, work, abort_on_error):
+    """``work(comm)`` on ``comm`` (the world by default), in the abort net under MPI."""
+    from psph.parallel import world
+    from psph.parallel.abort import guard
+
+    comm = world() if comm is None else comm
+    if not abort_on_error or comm.size == 1:
+        return work(comm)
+    return guard(comm, lambda: work(comm), raise_agreed=True)
+
+
 def run(scene, comm=None, keep_fields: bool = False, out: str | None = None,
-        progress=False, observers=()) -> dict:
+        progress=False, observers=(), abort_on_error: bool = True) -> dict:
     """Run a :class:`psph.config.scene.Scene` (or a bare case configuration).
 
     ``out`` overrides the scene's output directory (``""`` writes nothing); ``progress``
     shows a progress bar on the root rank (None: only on a terminal); ``observers``:
-    more observers of the loop (:mod:`psph.stepping.driver`). Returns the case's result: for a
-    sheet ``{"summary", "series", "fields"}``, for the Gaussian pulse its result dict.
+    more observers of the loop (:mod:`psph.stepping.driver`); ``abort_on_error``: under MPI, an
+    error on one rank alone ends every rank (see above). Returns the case's result: for
+    a sheet ``{"summary", "series", "fields"}``, for the Gaussian pulse its result dict.
     """
     from psph.cases import run as run_case
-    from psph.parallel import world
 
-    comm = world() if comm is None else comm
-    return run_case(_config(scene, out), comm, keep_fields=keep_fields, progress=progress,
-                    observers=observers)
+    config = _config(scene, out)
+    return _netted(comm, lambda c: run_case(config, c, keep_fields=keep_fields,
+                                            progress=progress, observers=observers),
+                   abort_on_error)
 
 
-def prepare(scene, comm=None, out: str | None = None):
+def prepare(scene, comm=None, out: str | None = None, abort_on_error: bool = True):
     """Set up a scene without running it: ``(case, simulation)`` (collective); step it
     with ``simulation.step()``."""
     from psph.cases import prepare
-    from psph.parallel import world
 
-    return prepare(_config(scene, out), world() if comm is None else comm)
+    config = _config(scene, out)
+    return _netted(comm, lambda c: prepare(config, c), abort_on_error)
 
 
-def resume(out_dir: str, comm=None, keep_fields: bool = False, progress=False) -> dict:
+def resume(out_dir: str, comm=None, keep_fields: bool = False, progress=False,
+           abort_on_error: bool = True) -> dict:
     """Continue the run whose output directory is ``out_dir`` from its last checkpoint,
     on any number of ranks, writing on into ``out_dir``."""
     from psph.cases import run as run_case
-    from psph.parallel import world
 
-    scene, path = checkpoint_scene(out_dir)
-    return run_case(scene.config, world() if comm is None else comm, keep_fields=keep_fields,
-                    progress=progress, restart=path)
+    def work(c):
+        scene, path = checkpoint_scene(out_dir)
+        return run_case(scene.config, c, keep_fields=keep_fields, progress=progress,
+                        restart=path)
+
+    return _netted(comm, work, abort_on_error)
 
 
 def checkpoint_scene(out_dir: str):

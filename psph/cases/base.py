@@ -98,12 +98,9 @@ def prepare(config, comm):
     return case, case.simulation()
 
 
-def execute(case, sim, keep_fields=False, progress=None, restart=None, observers=()) -> dict:
-    """Run a prepared case (:func:`prepare`) to its end; every rank returns its result.
-
-    ``restart``: a checkpoint directory to continue from (any number of ranks);
-    ``observers``: more observers of the loop, called before the case's own last one.
-    """
+def _wire(case, sim, keep_fields=False, progress=None, observers=()) -> tuple[list, dict]:
+    """The observers of the run, bound to its components, and the components (creates
+    nothing on disk)."""
     from psph.io import checkpoint
 
     watchers = case.observers(sim, keep_fields=keep_fields, progress=progress)
@@ -112,10 +109,43 @@ def execute(case, sim, keep_fields=False, progress=None, restart=None, observers
     for watcher in watchers:
         if hasattr(watcher, "bind"):
             watcher.bind(parts)
+    return watchers, parts
+
+
+def disk_need(case, sim, watchers=None) -> str | None:
+    """The line that states the disk the run will need from its current step (what each
+    observer will write, with counts), or None if it writes no files (collective).
+    Raises :class:`SetupError` on every rank if that exceeds the free space, unless
+    ``output.check_disk = false``."""
+    from psph.io.disk import check_need
+
+    if not case.out_dir:
+        return None
+    watchers = _wire(case, sim, progress=False)[0] if watchers is None else watchers
+    items = [w.disk_need(sim) for w in watchers if hasattr(w, "disk_need")]
+    return check_need(case.comm, case.out_dir, items, case.config.output.check_disk)
+
+
+def execute(case, sim, keep_fields=False, progress=None, restart=None, observers=(),
+            announce=None) -> dict:
+    """Run a prepared case (:func:`prepare`) to its end; every rank returns its result.
+
+    ``restart``: a checkpoint directory to continue from (any number of ranks);
+    ``observers``: more observers of the loop, called before the case's own last one;
+    ``announce``: called on the root rank with the line of :func:`disk_need` before
+    the first step. A run that would not fit on the disk is refused here, before
+    anything is written (:class:`SetupError`).
+    """
+    from psph.io import checkpoint
+
+    watchers, parts = _wire(case, sim, keep_fields, progress, observers)
     if restart is not None:
         state = checkpoint.read_state(restart)
         checkpoint.restore(restart, sim.comm, parts, state)
         case.after_restore(sim)
+    line = disk_need(case, sim, watchers)
+    if line and announce is not None and case.comm.is_root:
+        announce(line)
     run_loop(sim, watchers)
     return case.result
 

@@ -34,7 +34,8 @@ from psph.numerics.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, 
                                     own_is_pair, row_sets)
 from psph.stepping.diagnostics import EnergyLedger, TimeSeries
 from psph.physics.effects.base import Context, build as build_effects, registry as effect_registry
-from psph.io import results
+from psph.errors import OutputError, WatchdogError
+from psph.io import disk, results
 from psph.log import logger
 from psph.numerics.kernels import SUPPORT_FACTOR
 from psph.geometry import workpiece
@@ -191,8 +192,7 @@ class SheetCase(Case):
 
         self.keep_fields = keep_fields
         out = Path(self.out_dir) if self.out_dir else None
-        root = self.comm.is_root
-        self.series = TimeSeries(out / "diagnostics.csv" if out is not None and root else None)
+        self.series = TimeSeries(out / "diagnostics.csv" if out is not None else None, self.comm)
         watchers = [results.OutputDirectory(out, self.comm, {"scene.json": to_data(self.config)})
                     if out is not None else None, self.series]
         output = self.config.output
@@ -233,23 +233,40 @@ class SheetCase(Case):
         if self.keep_fields or (self.out_dir and output.fields):
             fields = self.reporter.gather_fields(sim)
         summary["memory"] = results.peak_memory(comm)
-        if self.out_dir and comm.is_root:
-            results.write_json(Path(self.out_dir) / "summary.json", summary)
+        if self.out_dir:  # the fields first: summary.json marks a run that is complete
+            out = Path(self.out_dir)
             if output.fields:
-                results.write_fields(Path(self.out_dir) / "fields.npz", fields)
+                disk.write(comm, "fields", out / "fields.npz",
+                           lambda: results.write_fields(out / "fields.npz", fields))
+            disk.write(comm, "summary", out / "summary.json",
+                       lambda: results.write_json(out / "summary.json", summary))
         self.result = {"summary": summary, "series": self.series.rows,
                        "fields": fields if self.keep_fields else None}
+
+    def disk_need(self, sim):
+        """``fields.npz``, if the run writes it (collective)."""
+        if not (self.out_dir and self.config.output.fields):
+            return None
+        return disk.Item("fields file", 1, self.reporter.fields_bytes(sim))
 
     def failed(self, sim, error):
         comm = self.comm
         fields = self.reporter.gather_fields(sim)  # collective, like the summary
         summary = self.reporter.summary(sim, self.series, sim.loop_time)
         summary["memory"] = results.peak_memory(comm)
-        if self.out_dir and comm.is_root:
-            out = Path(self.out_dir)
+        if not self.out_dir:
+            return
+        out = Path(self.out_dir)
+
+        def write():
             results.write_json(out / "failure.json", {"error": str(error), "step": sim.step_index,
                                                       "time": sim.t, "summary": summary})
             results.write_fields(out / "fields_at_failure.npz", fields)
+
+        try:
+            disk.write(comm, "failure", out / "failure.json", write)
+        except OutputError as exc:  # the watchdog's stop stays what the run ends with
+            raise WatchdogError(f"{error}; and its files could not be written: {exc}") from None
 
     # --- checkpoints -----------------------------------------------------------------
     def state(self) -> dict:

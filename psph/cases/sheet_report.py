@@ -157,8 +157,23 @@ class SheetReport:
         """The owned fields of every rank, sorted by global id, on the root rank
         (collective): positions, temperatures, labels, and every effect's output fields."""
         comm = sim.comm
+        gid = sim.particles.gid[: sim.particles.n_owned]
+        out = {}
+        for name, values in self.field_arrays(sim).items():
+            g, v = comm.gather_by_gid(gid, values)
+            out[name] = v
+            out["gid"] = g
+        return out if comm.is_root else None
+
+    def fields_bytes(self, sim) -> int:
+        """The bytes of ``fields.npz``, about (collective)."""
         n = sim.particles.n_owned
-        gid = sim.particles.gid[:n]
+        local = sum(a.nbytes for a in self.field_arrays(sim).values()) + 8 * n
+        return sim.comm.sum(local) + 4096
+
+    def field_arrays(self, sim) -> dict:
+        """This rank's owned fields, by name (:meth:`gather_fields`)."""
+        n = sim.particles.n_owned
         arrays = {"position": sim.particles.positions[:n],
                   "temperature": sim.temperature(sim.field)[:n], "label": self.case.label[:n],
                   "volume": sim.particles.volume[:n]}
@@ -168,12 +183,7 @@ class SheetReport:
             arrays.update(effect.output_fields())
         if "removed_time" not in arrays:  # no removal: nothing was removed, ever
             arrays["removed_time"] = np.full(n, np.nan)
-        out = {}
-        for name, values in arrays.items():
-            g, v = comm.gather_by_gid(gid, values)
-            out[name] = v
-            out["gid"] = g
-        return out if comm.is_root else None
+        return arrays
 
     def summary(self, sim, series, loop_time) -> dict:
         """The run summary (same on every rank): the last diagnostics row and the run's

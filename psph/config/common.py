@@ -113,6 +113,7 @@ class Output:
     interval: float = 0.0  # s between HDF5 snapshots (fields/*.h5 + fields.xdmf); 0: none
     checkpoint_every: int = 0  # steps between checkpoints (checkpoints/); 0: none
     all_particles: bool = False  # snapshots hold every particle (removed ones too) and `live`
+    check_disk: bool = True  # refuse a run whose files would not fit in the free space
 
     def __post_init__(self):
         require.non_negative("output", self, "interval", "checkpoint_every")

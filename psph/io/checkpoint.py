@@ -11,7 +11,10 @@ particles go into the rank's file, plain values (the same on every rank) into
 It is written as ``step_NNNNNN.tmp`` and renamed only when complete; then
 ``checkpoints/latest`` (a one-line file, replaced atomically) is pointed at it and
 older checkpoints are removed. A kill at any moment therefore leaves ``latest`` naming
-a complete checkpoint.
+a complete checkpoint. Every step of the write is agreed on by the ranks
+(:func:`psph.io.disk.write`): when a file cannot be written (a full disk), the ``.tmp``
+directory is removed, ``latest`` stays on the last complete checkpoint and every rank
+raises the same :class:`~psph.errors.OutputError`.
 
 The assembled operator is not stored: on restart it is assembled afresh and the case
 rebuilds the rows that lost a neighbour to removal, which gives the same weights bit
@@ -36,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from psph.errors import SetupError
+from psph.io import disk
 
 FORMAT = 2
 
@@ -62,10 +66,42 @@ def write_checkpoint(out_dir, comm, step: int, parts: dict, header: dict) -> Pat
     name = f"step_{step:06d}"
     tmp = base / (name + ".tmp")
     final = base / name
-    if comm.is_root:
+    pointer = base / "latest.tmp"
+
+    def fresh():
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
-    comm.barrier()
+
+    def cleanup():
+        shutil.rmtree(tmp, ignore_errors=True)
+        pointer.unlink(missing_ok=True)
+
+    disk.write(comm, None, tmp, fresh, cleanup=cleanup)
+    arrays, plain = split_state(parts)
+    mine = tmp / f"rank_{comm.rank}.npz"
+    disk.write(comm, "checkpoint", mine, lambda: _save(mine, arrays), every_rank=True,
+               cleanup=cleanup, step=step)
+    particles = comm.sum(int(arrays[GID].shape[0])) if GID in arrays else None
+
+    def complete():
+        state = {"format": FORMAT, "ranks": comm.size, "particles": particles, "step": step,
+                 **header, "components": plain}
+        (tmp / "state.json").write_text(json.dumps(state, default=float))
+        shutil.rmtree(final, ignore_errors=True)
+        os.replace(tmp, final)
+        pointer.write_text(name + "\n")
+        os.replace(pointer, base / "latest")
+        for old in base.glob("step_*"):
+            if old.name != name:
+                shutil.rmtree(old, ignore_errors=True)
+
+    disk.write(comm, "state", tmp / "state.json", complete, cleanup=cleanup, step=step)
+    return final
+
+
+def split_state(parts: dict) -> tuple[dict, dict]:
+    """The arrays (``part.key`` -> this rank's array) and the plain values (part -> key
+    -> value) of the components' states."""
     arrays, plain = {}, {}
     for part, component in parts.items():
         plain[part] = {}
@@ -74,23 +110,12 @@ def write_checkpoint(out_dir, comm, step: int, parts: dict, header: dict) -> Pat
                 arrays[f"{part}.{key}"] = value
             else:
                 plain[part][key] = value
-    np.savez(tmp / f"rank_{comm.rank}.npz", **arrays)
-    comm.barrier()
-    particles = comm.sum(int(arrays[GID].shape[0])) if GID in arrays else None
-    if comm.is_root:
-        state = {"format": FORMAT, "ranks": comm.size, "particles": particles, "step": step,
-                 **header, "components": plain}
-        (tmp / "state.json").write_text(json.dumps(state, default=float))
-        shutil.rmtree(final, ignore_errors=True)
-        os.replace(tmp, final)
-        pointer = base / "latest.tmp"
-        pointer.write_text(name + "\n")
-        os.replace(pointer, base / "latest")
-        for old in base.glob("step_*"):
-            if old.name != name:
-                shutil.rmtree(old, ignore_errors=True)
-    comm.barrier()
-    return final
+    return arrays, plain
+
+
+def _save(path, arrays: dict) -> None:
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
 
 
 def latest_checkpoint(out_dir) -> Path | None:
@@ -208,3 +233,23 @@ class Checkpoints:
     def after_step(self, sim, row):
         if self.every and sim.step_index % self.every == 0 and sim.step_index < sim.steps:
             write_checkpoint(self.out_dir, self.comm, sim.step_index, self.parts, self.header)
+
+    def planned(self, sim) -> int:
+        """How many checkpoints the run will still write from its current step."""
+        if not self.every or sim.steps <= sim.step_index + 1:
+            return 0
+        return (sim.steps - 1) // self.every - sim.step_index // self.every
+
+    def disk_need(self, sim) -> disk.Item:
+        """The checkpoints still to come (collective), each of this one's arrays and a
+        ``state.json`` that holds up to a row of the series a step; two are on disk while
+        a new one is written."""
+        arrays, _ = split_state(self.parts)
+        local = sum(a.nbytes for a in arrays.values()) + 1024 * len(arrays)
+        plain = 8192 + ROW_BYTES * sim.steps
+        return disk.Item("checkpoint", self.planned(sim), self.comm.sum(local) + plain,
+                         at_once=2)
+
+
+ROW_BYTES = 900
+"""A diagnostics row in ``state.json``, about (21 keys and values)."""

@@ -19,6 +19,12 @@ Two pitfalls of collective writes are handled here (``environment.md``):
   zero-length write through the high-level API can hang (h5py issue 965);
 - one MPI-IO call moves at most ``MAX_BYTES_PER_CALL`` bytes per rank (MPI-IO counts
   are 32-bit: 2 GB), so large blocks go in several calls, the same number on every rank.
+
+A collective write that fails half way can leave ranks waiting in it, so none is
+started that cannot fit: before each file the ranks agree that the free space they see
+holds its known size (:func:`psph.io.disk.ensure_room`). A write that fails all the
+same is agreed on after it (its partial file removed); a rank that cannot agree, because
+another is stuck in the write, ends the run through the abort net.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+
+from psph.io import disk
 
 MAX_BYTES_PER_CALL = 1 << 30
 
@@ -51,9 +59,7 @@ def write_snapshot(path, comm, attrs: dict, particles: dict, removed: dict) -> d
     gone_start = int(counts[: comm.rank, 1].sum())
     total, total_gone = (int(v) for v in counts.sum(axis=0))
     path = Path(path)
-    if comm.is_root:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
+    disk.write(comm, None, path.parent, lambda: path.parent.mkdir(parents=True, exist_ok=True))
     blocks = {name: (values, total, start) for name, values in particles.items()}
     blocks["rank"] = (np.full(n_mine, comm.rank, dtype=np.int32), total, start)
     blocks["connectivity"] = (np.arange(start, start + n_mine, dtype=np.int64).reshape(-1, 1),
@@ -61,14 +67,43 @@ def write_snapshot(path, comm, attrs: dict, particles: dict, removed: dict) -> d
     for name, values in removed.items():
         blocks[f"removed/{name}"] = (values, total_gone, gone_start)
     summary = {**attrs, "particles": total, "removed": total_gone}
-    with h5py.File(path, "w", driver="mpio", comm=comm.comm) as f:
+    disk.ensure_room(comm, "snapshot", path, file_bytes(blocks), step=attrs.get("step"))
+    f, problem = None, None
+    try:
+        f = h5py.File(path, "w", driver="mpio", comm=comm.comm)
         for key, value in summary.items():
             f.attrs[key] = value
         for name, (data, rows, first) in blocks.items():
             data = np.ascontiguousarray(data)
             dset = f.create_dataset(name, shape=(rows,) + data.shape[1:], dtype=data.dtype)
             write_rows(comm, dset, first, data)
+    except (OSError, RuntimeError) as exc:  # h5py's I/O errors
+        problem = disk.describe(exc, path)
+    def remove():
+        path.unlink(missing_ok=True)
+
+    disk.meet(comm, problem, remove)  # (a rank that failed alone, half way, ends every rank)
+    if f is not None:
+        try:
+            f.close()  # collective: every rank is here
+        except (OSError, RuntimeError) as exc:
+            problem = problem or disk.describe(exc, path)
+    disk.settle(comm, problem, cleanup=remove)
     return {"path": str(path), **summary}
+
+
+DATASET_BYTES = 4096
+"""A dataset's metadata in a snapshot, about (its header and attributes)."""
+
+
+def file_bytes(blocks: dict) -> int:
+    """The size of a snapshot of ``blocks`` (name -> (this rank's rows, total rows,
+    start)), about: the same on every rank (the total rows, this rank's row size)."""
+    total = 0
+    for data, rows, _ in blocks.values():
+        data = np.asarray(data)
+        total += rows * data.itemsize * int(np.prod(data.shape[1:], dtype=np.int64))
+    return total + DATASET_BYTES * (len(blocks) + 1)
 
 
 def write_rows(comm, dset, start: int, data: np.ndarray):

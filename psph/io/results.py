@@ -1,6 +1,8 @@
 """The result files of a run, written by the root rank: ``summary.json``,
-``fields.npz``, ``failure.json`` and ``fields_at_failure.npz``; and the peak memory of
-every rank, which the summary reports."""
+``fields.npz``, ``failure.json`` and ``fields_at_failure.npz`` (each written to a
+``.tmp`` and renamed, so a failed write leaves neither a partial file nor a ``.tmp``;
+the ranks agree on the outcome through :func:`psph.io.disk.write`); and the peak memory
+of every rank, which the summary reports."""
 
 from __future__ import annotations
 
@@ -11,6 +13,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from psph.io import disk
 
 
 class OutputDirectory:
@@ -23,19 +27,36 @@ class OutputDirectory:
         self.files = files
 
     def start(self, sim):
-        if self.comm.is_root:
+        def create():
             self.directory.mkdir(parents=True, exist_ok=True)
             for name, data in self.files.items():
-                (self.directory / name).write_text(json.dumps(data, indent=2))
-        self.comm.barrier()  # the directory exists on every rank's view before any writes
+                write_json(self.directory / name, data)
+
+        # agreed: the directory exists on every rank's view before any writes
+        disk.write(self.comm, "output", self.directory, create)
 
 
 def write_json(path, data) -> None:
-    path.write_text(json.dumps(data, indent=2, default=float))
+    text = json.dumps(data, indent=2, default=float)
+    _atomic(path, lambda f: f.write(text.encode()))
 
 
 def write_fields(path, fields: dict) -> None:
-    np.savez(path, **fields)
+    _atomic(path, lambda f: np.savez(f, **fields))
+
+
+def _atomic(path, write) -> None:
+    """``write(file)`` into ``path.tmp``, renamed to ``path`` when complete; nothing is
+    left of a write that fails."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def peak_memory(comm) -> dict:

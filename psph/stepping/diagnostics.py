@@ -29,6 +29,9 @@ COLUMNS = (
 )
 """Columns of ``diagnostics.csv``: SI units, energies in J, powers in W, time in s."""
 
+CSV_ROW_BYTES = 24 * len(COLUMNS)
+"""A row of ``diagnostics.csv``, about (a number's digits and a comma a column)."""
+
 
 @dataclass
 class EnergyLedger:
@@ -55,31 +58,60 @@ class TimeSeries:
     """Rows of diagnostics kept in memory and, on the root rank, appended to a CSV file
     (flushed every row, so a run that fails keeps everything up to its last step).
 
+    With ``comm``, ``path`` is given on every rank, the root rank writes it, and every
+    row's write is agreed on (:func:`psph.io.disk.write`: a full disk ends every rank at
+    that step); without, ``path`` is given on the rank that writes it, alone.
+
     An observer of the driver loop (:mod:`psph.stepping.driver`), carried through checkpoints."""
 
     key = "series"
 
-    def __init__(self, path=None):
+    def __init__(self, path=None, comm=None):
         self.rows: list[dict] = []
         self.path = path
+        self.comm = comm
         self._file = None
         self._writer = None
+
+    def _write(self, what, step=None):
+        if self.path is None:
+            return
+        if self.comm is None:
+            what()
+        else:
+            from psph.io import disk
+
+            disk.write(self.comm, "diagnostics", self.path, what, step=step)
 
     def start(self, sim=None):
         """Open the CSV file (if any) and write the rows so far: nothing is written, or
         truncated, before the run starts (a restart that fails leaves the file alone)."""
-        if self.path is not None and self._file is None:
-            self._file = open(self.path, "w", newline="")  # noqa: SIM115 - closed in close()
-            self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
-            self._writer.writeheader()
-            self._writer.writerows(self.rows)
-            self._file.flush()
+        if self._file is None:
+            self._write(self._open)
+
+    def _open(self):
+        self._file = open(self.path, "w", newline="")  # noqa: SIM115 - closed in close()
+        self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
+        self._writer.writeheader()
+        self._writer.writerows(self.rows)
+        self._file.flush()
+
+    def _row(self, row):
+        if self._file is None:
+            return
+        self._writer.writerow(row)
+        self._file.flush()
 
     def append(self, row: dict):
         self.rows.append(row)
-        if self._file is not None:
-            self._writer.writerow(row)
-            self._file.flush()
+        self._write(lambda: self._row(row), step=row.get("step"))
+
+    def disk_need(self, sim):
+        """``diagnostics.csv``'s size, about (a row a step)."""
+        from psph.io import disk
+
+        return None if self.path is None else disk.Item("diagnostics file", 1,
+                                                         CSV_ROW_BYTES * (sim.steps + 1))
 
     def close(self):
         if self._file is not None:

@@ -19,8 +19,8 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
-from psph.errors import SceneError
 from psph.studies.convergence import observed_order
 
 
@@ -91,33 +91,37 @@ def _line(r) -> str:
 
 def main(argv) -> int:
     from psph.parallel import world
+    from psph.parallel.abort import guard
 
     p = argparse.ArgumentParser(prog="python -m psph verify", description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="the coarser resolutions only (CI)")
     p.add_argument("--json", metavar="FILE", help="write the rows as JSON")
+    p.add_argument("--debug", action="store_true",
+                   help="print the full traceback of an error (also: PSPH_DEBUG=1)")
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0) and 2
     comm = world()
-    log = print if comm.is_root else None
+    # an error on one rank ends every rank, with one line (psph.parallel.abort)
+    return guard(comm, lambda: _verify(comm, args), debug=args.debug)
+
+
+def _verify(comm, args) -> int:
+    from psph.io import disk
+
     if comm.is_root:
         print(HEADER, flush=True)
     start = time.perf_counter()
-    try:
-        rows = run(comm, args.quick, log=(lambda s: print(s, flush=True)) if log else None)
-    except SceneError as exc:  # raised on every rank alike
-        if comm.is_root:
-            print(f"psph: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+    rows = run(comm, args.quick, log=(lambda s: print(s, flush=True)) if comm.is_root else None)
     failed = [r for r in rows if not r["ok"]]
     if comm.is_root:
         print(f"{len(rows) - len(failed)} of {len(rows)} rows within tolerance, "
               f"{time.perf_counter() - start:.0f} s on {comm.size} rank(s)")
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump([{k: r[k] for k in ("case", "quantity", "dx", "error", "tolerance",
-                                              "order", "ok")} for r in rows], f, indent=2)
+    if args.json:
+        text = json.dumps([{k: r[k] for k in ("case", "quantity", "dx", "error", "tolerance",
+                                              "order", "ok")} for r in rows], indent=2)
+        disk.write(comm, "json", args.json, lambda: Path(args.json).write_text(text))
     return 1 if failed else 0
 
 
