@@ -4,9 +4,10 @@ which one rank fails alone, while the other goes on into the next collective.
     probe_fault_in_run.py observer OUT   # an observer raises on rank 1 at step 3
     probe_fault_in_run.py hdf5 OUT       # rank 1's collective HDF5 write fails half way
     probe_fault_in_run.py agreed OUT     # every rank raises the same error (no abort)
+    probe_fault_in_run.py verify OUT     # a case of `psph verify` raises on rank 1
 
-Without the abort net in ``psph.run`` each of the first two would hang forever. It
-prints ``reached the end`` only if ``psph.run`` returned or raised."""
+Without the abort net each of the faults on one rank would hang forever. It prints
+``reached the end`` only if ``psph.run`` returned or raised."""
 
 import sys
 
@@ -32,6 +33,8 @@ class RaisesEverywhere:
 
 def main(kind, out):
     comm = world()
+    if kind == "verify":
+        return verify()
     observers, extra = [], []
     if kind == "observer":
         observers = [RaisesOnRankOne()]
@@ -53,6 +56,20 @@ def main(kind, out):
     except ValueError as exc:
         print(f"rank {comm.rank} raised {exc}", flush=True)
     print(f"rank {comm.rank} reached the end", flush=True)
+
+
+def verify():
+    """``psph verify`` with one case, which raises on rank 1 while rank 0 waits."""
+    from psph.studies import suite
+
+    def error_of(comm, dx):
+        if comm.rank == 1:
+            raise RuntimeError("deliberate failure of a verification case on rank 1")
+        comm.barrier()
+        return 0.0
+
+    suite._cases = lambda: [("probe", "nothing", [(1.0, 1.0)], None, error_of)]
+    sys.exit(suite.main([]))
 
 
 if __name__ == "__main__":
