@@ -191,8 +191,10 @@ def _run(scene, restart, args, comm) -> int:
         if comm.is_root:
             print("\n".join(f"{scene.name}: {line}" for line in lines if line))
         return 0
-    result = base.execute(case, sim, restart=restart, progress=None,
-                          announce=lambda line: print(f"{scene.name}: {line}", flush=True))
+    # the disk the run will need, before its first step: on stderr, with the progress
+    # and the warnings, so that stdout stays the result (the main job's record)
+    result = base.execute(case, sim, restart=restart, progress=None, announce=lambda line: print(
+        f"{scene.name}: {line}", file=sys.stderr, flush=True))
     if comm.is_root:
         print(case.report(result, scene.name))
     if args.json:

@@ -3,7 +3,6 @@ net's messages and statuses (issue 21 §1). The runs under ``mpirun`` as a user 
 them are in ``tests/test_faults.py``; here the pieces, in process (the tests marked
 ``mpi`` run in the ``mpirun -n 2`` suite)."""
 
-import os
 import re
 import subprocess
 import sys
@@ -15,11 +14,10 @@ import psph
 from psph.errors import OutputError, SetupError
 from psph.io import disk
 from psph.parallel import abort
+from psph.studies.launch import mpi_env
 
 ROOT = Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
-for _name in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMI_RANK", "PMIX_RANK"):
-    ENV.pop(_name, None)  # the subprocesses are worlds of one
+ENV = mpi_env(PYTHONPATH=str(ROOT))  # the subprocesses are worlds of one
 SMALL = ["domain.lx=20e-6", "domain.ly=40e-6", "domain.lz=20e-6", "time.end=10e-6",
          "effects.laser.end=10e-6"]
 WRITES = ["output.interval=2e-6", "output.checkpoint_every=4"]
@@ -47,7 +45,7 @@ def test_the_disk_a_run_needs_is_stated_before_and_matches_what_it_writes(tmp_pa
     assert not out.exists()  # --check writes nothing
     run = psph_cli("laser_27k", "--out", str(out), *sets)
     assert run.returncode == 0, run.stderr
-    opening = run.stdout.splitlines()[0]
+    opening = run.stderr.splitlines()[0]  # (stdout is the result alone)
     assert ": disk: " in opening and "free there" in opening
     need = stated(opening)
     assert need == stated(line)

@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from psph.studies.launch import mpi_env
+
 ROOT = Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-       "OMPI_MCA_rmaps_base_oversubscribe": "1", "NUMBA_NUM_THREADS": "1",
-       "PYTHONPATH": str(ROOT)}
+ENV = mpi_env(PYTHONPATH=str(ROOT))  # (the probe is a script: it imports this checkout)
 BOUND = 30.0
 SMALL = ["--set", "domain.lx=20e-6", "--set", "domain.ly=40e-6", "--set", "domain.lz=20e-6",
          "--set", "time.end=10e-6", "--set", "effects.laser.end=10e-6"]
