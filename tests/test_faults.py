@@ -124,9 +124,10 @@ def test_a_full_disk_at_each_write_site_ends_every_rank_with_one_line(tmp_path, 
         assert not list(out.glob("fields/*.h5"))
 
 
-@pytest.mark.parametrize("spec", ["snapshot:6@1", "checkpoint:8@1", "fields"])
+@pytest.mark.parametrize("spec", ["snapshot:6@1"])
 def test_the_restart_after_a_full_disk_ends_where_the_unbroken_run_ends(tmp_path, unbroken,
                                                                         spec):
+    """(After a checkpoint and after the final fields: on a real full disk, below.)"""
     out = tmp_path / "out"
     code, _, err, _ = mpirun("laser_27k", "--out", str(out), *SMALL, *WRITES,
                              env={"PSPH_TEST_ENOSPC": spec})
