@@ -55,6 +55,11 @@ def assert_clean_end(code, err, seconds, status, *names):
     assert seconds < BOUND, f"ended after {seconds:.1f} s"
     assert len(lines) == 1, err
     assert "Traceback" not in err, err
+    # nothing else but the run's opening disk line: no notice of mpirun's after it
+    # (run/env.sh and mpi_env set OMPI_MCA_orte_execute_quiet)
+    others = [line for line in err.splitlines()
+              if line.strip() and line not in lines and ": disk: " not in line]
+    assert others == [], err
     for name in names:
         assert name in lines[0], lines[0]
     return lines[0]

@@ -11,9 +11,10 @@ import os
 import sys
 
 # Debian's Open MPI refuses root without the first two; the third lets a 2-core machine
-# run more ranks than cores (the 3- and 4-rank checks).
+# run more ranks than cores (the 3- and 4-rank checks); the fourth keeps mpirun's own
+# notices (MPI_ABORT, a rank's non-zero status) out of a failed run's one error line.
 OPEN_MPI = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-            "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+            "OMPI_MCA_rmaps_base_oversubscribe": "1", "OMPI_MCA_orte_execute_quiet": "1"}
 # What makes a process an MPI rank: a child started from a rank (an MPI test) must not
 # inherit them, or it would try to join its parent's job.
 RANK_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK", "PMI_SIZE", "PMI_RANK",
