@@ -3,8 +3,8 @@
 Two kinds of page:
 
 - **whole pages** (``docs/performance.md``, ``accuracy-vs-cost.md``, ``physics-models.md``,
-  ``laser-study.md``, ``gaussian-pulse.md``, ``laser-sensitivity.md``, ``long-runs.md``):
-  a module's ``page()`` writes all of it;
+  ``laser-study.md``, ``gaussian-pulse.md``, ``laser-sensitivity.md``, ``long-runs.md``,
+  ``laser-verification.md``): a module's ``page()`` writes all of it;
 - **pages with spans** (``README.md``, ``docs/numerics.md``, ``docs/laser-model.md``): the
   prose is hand-written and a module's ``spans()`` fills the marked spans
   (:mod:`.spans`).
@@ -12,9 +12,8 @@ Two kinds of page:
 :func:`check` compares the pages of a checkout with what the generators give and lists
 every difference; ``python -m psph.studies.pages --check`` exits 1 on one. Nothing here
 runs a simulation: the generators read the committed CSVs and records only. Not built
-here: ``docs/laser-verification.md`` (``studies/laser_verification.py`` runs its cases and
-writes it; no CSV is committed) and ``docs/figures/long_runs.png`` (from the runs' time
-series, which are not committed).
+here: ``docs/figures/long_runs.png`` (from the runs' time series, which are not
+committed).
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ from psph.studies.results import CHECKOUT
 
 PACKAGE = "psph.studies.pages"
 WHOLE = ("performance", "accuracy", "physics", "laser_study", "gaussian_pulse", "sensitivity",
-         "long_runs")  # modules with page() -> str
+         "long_runs", "laser_verification")  # modules with page() -> str
 SPANS = ("readme", "numerics", "laser_model")  # modules with spans() -> {name: text}
 FIGURES = ("accuracy_plots", "physics", "laser_study", "gaussian_pulse")  # with figures()
 

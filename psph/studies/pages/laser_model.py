@@ -13,6 +13,7 @@ from math import pi
 
 from psph.studies.convergence import melt_front
 from psph.studies.pages.readme import field, record
+from psph.studies.pages.text import span_of
 from psph.studies.results import CHECKOUT, RESULTS, read_csv
 
 PAGE = "docs/laser-model.md"
@@ -30,10 +31,6 @@ def pick(rows, **key):
 
 def h_text(h) -> str:
     return "dx" if h == 1 else f"{h:g} dx"
-
-
-def span_of(values, spec) -> str:
-    return f"{format(min(values), spec)} to {format(max(values), spec)}"
 
 
 def _key(r) -> dict:
