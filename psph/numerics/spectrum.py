@@ -6,11 +6,13 @@ negative real axis; the spectra here are real or nearly so). Two estimates of
 ``max |lambda|``:
 
 - the **Gershgorin bound** ``max_i (|sum_j w_ij| + sum_j |w_ij|)``: one pass over the
-  weights, never below ``max |lambda|``, but 1.4 to 1.9 times above it on the laser
-  operators;
+  weights, never below ``max |lambda|``, but well above it on the laser operators;
 - the **power method** on the distributed operator (the halo exchange and product of a
   time step; :data:`POWER_ITERATIONS` products): it approaches ``max |lambda|`` from
-  below, within 1.3% after 60 products on every operator the tests check.
+  below, within 2% on every operator the tests check.
+
+How far each is from ARPACK's value on the laser study's operators is measured by
+``studies/stability_figures.py`` (``docs/laser-model.md``, "Stability").
 
 The stable step uses ``min(Gershgorin, POWER_MARGIN * power estimate)``, so it is
 never optimistic while the power estimate is within 1/POWER_MARGIN of the truth, and

@@ -1,9 +1,11 @@
 """The figures in ``docs/laser-model.md``'s prose, from the committed results: the 72-run
-study (``laser_study.csv``, and ``laser_study_seed_coupling.csv`` from before the
-energy-exact coupling), the sensitivity study (``laser_sensitivity.csv``), the integrator
-sweep (``accuracy_cost_laser.csv``), the large runs (``bench_laser.csv``), the main job's
-record, and the closed forms of :func:`psph.studies.convergence.melt_front` with the
-``laser_27k`` scene's constants."""
+study (``laser_study.csv``, its penetration series ``laser_penetration.csv``, and
+``laser_study_seed_coupling.csv`` from before the energy-exact coupling), the sensitivity
+study (``laser_sensitivity.csv``), the integrator sweep (``accuracy_cost_laser.csv``), the
+large runs (``bench_laser.csv``), the verification cases (``laser_verification.json``,
+:func:`.laser_verification.prose`), the stability figures (``stability_figures.json``,
+:mod:`.stability`), the main job's record, and the closed forms of
+:func:`psph.studies.convergence.melt_front` with the ``laser_27k`` scene's constants."""
 
 from __future__ import annotations
 
@@ -11,9 +13,12 @@ import statistics
 import tomllib
 from math import pi
 
+import numpy as np
+
 from psph.studies.convergence import melt_front
+from psph.studies.pages import laser_verification, stability
 from psph.studies.pages.readme import field, record
-from psph.studies.pages.text import span_of
+from psph.studies.pages.text import sci, span_of
 from psph.studies.results import CHECKOUT, RESULTS, read_csv
 
 PAGE = "docs/laser-model.md"
@@ -70,6 +75,10 @@ def study(results) -> dict[str, str]:
     out["penetration_27k"] = f"{d27['penetration_time'] * 1e6:.0f}"
     out["penetration_203k"] = ("is lost at 203k" if not d203["full_penetration"] else
                                f"comes at {d203['penetration_time'] * 1e6:.0f} us at 203k")
+    out["residual_203k"] = sci(d203["relative_residual"])
+    seeds = [r["seed_removed_volume_pct"] for r in rows if r["seed_removed_volume_pct"]]
+    out["seed_spread"] = span_of(seeds, ".0f")
+    out["seed_time"] = f"{round(sum(r['seed_runtime'] for r in rows), -3):,.0f}"
     low = min(rows, key=lambda r: r["chi_stable"])
     out["chi_lowest"] = (f"{low['chi_stable']:.3f}, is {low['scheme']}'s with "
                          f"{KERNELS[low['kernel']]} at h = {h_text(low['h_over_dx'])} on "
@@ -77,10 +86,29 @@ def study(results) -> dict[str, str]:
     return out
 
 
+def layer_steps(results) -> str:
+    """Steps per lattice layer of the removal front at 27k (default configuration): the
+    slope of the penetration depth against the step while the front moves."""
+    rows = [r for r in read_csv(results / "laser_penetration.csv")
+            if {k: r[k] for k in DEFAULT} == DEFAULT and r["resolution"] == "27k"]
+    t, d = (np.array([r[k] for r in rows]) for k in ("time", "penetration_depth"))
+    moving = (d > 0) & (d < d.max())
+    step, dx = t[1] - t[0], scene("laser_27k")["domain"]["dx"]
+    slope = np.polyfit(t[moving] / step, d[moving] / dx, 1)[0]  # layers a step
+    return f"{1 / slope:.1f}"
+
+
+ONE_CHOICE = ("effects.laser.profile=normalised", "effects.laser.normal_factor=none",
+              "effects.laser.absorbers=all_surface")  # the choices that set the absorbed power
+
+
 def sensitivity(results) -> dict[str, str]:
     rows = read_csv(results / "laser_sensitivity.csv")
     r = pick(rows, overrides="effects.laser.profile=normalised effects.laser.normal_factor=none")
-    return {"consistent_27k": f"{r['removed_27k']:.1f}",
+    base = rows[0]
+    factors = [pick(rows, overrides=o)[f"removed_{res}"] / base[f"removed_{res}"]
+               for o in ONE_CHOICE for res in ("27k", "203k")]
+    return {"sensitivity_factors": span_of(factors, ".1f"),"consistent_27k": f"{r['removed_27k']:.1f}",
             "consistent_203k": f"{r['removed_203k']:.1f}",
             "consistent_penetration": f"{r['penetration_time_27k'] * 1e6:.0f} and "
                                       f"{r['penetration_time_203k'] * 1e6:.0f}"}
@@ -104,9 +132,14 @@ def large_runs(results) -> dict[str, str]:
             "depth_203k": f"{mid['penetration_depth_um']:.0f}"}
 
 
+def scene(name: str) -> dict:
+    """The built-in scene ``name`` as its TOML reads."""
+    return tomllib.loads((CHECKOUT / "psph" / "scenes" / f"{name}.toml").read_text())
+
+
 def closed_forms() -> dict[str, str]:
-    scene = tomllib.loads((CHECKOUT / "psph" / "scenes" / "laser_27k.toml").read_text())
-    m, laser = scene["material"], scene["effects"]["laser"]
+    constants = scene("laser_27k")
+    m, laser = constants["material"], constants["effects"]["laser"]
     peak = laser["absorptivity"] * laser["power"] / (pi * laser["beam_radius"] ** 2)
     f = melt_front(peak, m["density"], m["heat_capacity"], m["conductivity"],
                    m["melting_temperature"], m["initial_temperature"])
@@ -119,4 +152,5 @@ def closed_forms() -> dict[str, str]:
 def spans(results=RESULTS) -> dict[str, str]:
     main = {"chi_power_27k": field(r"stable up to ([\d.]+)", record(results))}
     return (study(results) | sensitivity(results) | integrators(results) | large_runs(results)
-            | closed_forms() | main)
+            | closed_forms() | main | {"layer_steps": layer_steps(results)}
+            | laser_verification.prose(results) | stability.spans(results))
