@@ -3,8 +3,8 @@ estimates of the laser operators against ARPACK, the lattice symbols and their P
 blend, the rightmost eigenvalues of the 27k sheet and the RKC stage counts.
 
     source run/env.sh
-    .venv/bin/python studies/stability_figures.py                  # every part, about 6 minutes
-    .venv/bin/python studies/stability_figures.py --part 27k --kernel cubic_spline
+    .venv/bin/python studies/stability_figures.py                  # every part, about 8 minutes on 2 cores
+    .venv/bin/python studies/stability_figures.py --part 27k --kernel cubic_spline   # 2.5 minutes
 
 Parts (each replaces its own entries of ``docs/results/stability_figures.json`` and keeps
 the others'; ``--kernel`` measures the operators of one kernel only, replacing just

@@ -128,3 +128,72 @@ def test_the_command_fails_on_a_planted_change_and_writes_it_back(copy):
     proc = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and proc.stdout.strip() == "wrote README.md", proc.stdout
     assert (copy / "README.md").read_text() == (CHECKOUT / "README.md").read_text()
+
+
+# What docs/laser-model.md may type: definitions and inputs, never a measured figure
+# (spans.typed_numbers lists every other number outside the generated spans).
+LASER_MODEL_DEFINITIONS = [
+    # the seed's sections, equations, tables, figures, steps, list items
+    r"sections 2, 3\.2 and 4\.2, tables 2 to 6", r"(section|eqs?\.|figure|step) \d+(\.\d+)?(-\d+)?",
+    r"(?m)^\s*\d\. ",
+    # formulas, keys and exact values in code spans
+    r"exp\(-2 r\^2", r"a_L P_L / 2", r"n_z > 0", r"`c = 1`", r"cos k\.x_j - 1\)", r"`<= 0`",
+    r"d / 2 sqrt", r"`n_z = 1`", r"1/e\^2", r"mode's \(0:",
+    r"INTERIOR \(0\)|WALL \(1|SURFACE \(2|REMOVED \(3\)", r"26 nearest", r"exit status 3",
+    # inputs: the study's h, dx, chi and configurations, ranks, cone angles, test settings
+    r"\b1(\.25|\.5)? dx\b", r"\b(5|2\.5|1\.25)((, | to )(5|2\.5|1\.25))* um\b",
+    r"(chi = |seed's |run at )0\.25", r"chi = 2 on", r"\b72(-configuration|-run| configurations)",
+    r"all 72", r"36 configurations", r"1, 2, 3 and 4 ranks|N = 2, 3, 4|\b2(-rank| ranks)",
+    r"half-angle 45 and 60 degrees|\b30 degrees", r"0\.95 times|1\.2 times|with 2 stages",
+    r"1e-8 of the spectral radius",  # tests/test_hard_spectra.py's ROUND_OFF
+    # the integrators' intervals and psph's settings (POWER_ITERATIONS, POWER_MARGIN, MARGIN)
+    r"2 for Euler, 2\.785 for RK4", r"1\.05 P", r"60 steps", r"plus 10%",
+]
+
+
+def test_every_number_in_laser_model_prose_is_generated_or_a_definition():
+    text = (CHECKOUT / "docs/laser-model.md").read_text()
+    assert spans.typed_numbers(text, LASER_MODEL_DEFINITIONS) == []
+
+
+def test_a_typed_figure_in_laser_model_prose_is_listed(copy):
+    """A measured figure typed outside a span (here the ARPACK chi, its span dropped)."""
+    text = (CHECKOUT / "docs/laser-model.md").read_text()
+    value = spans.spans(text)["chi_arpack_27k"]
+    plant(copy, "docs/laser-model.md", f"<!-- generated: chi_arpack_27k -->{value}<!-- end -->",
+          value)
+    (typed,) = spans.typed_numbers((copy / "docs/laser-model.md").read_text(),
+                                   LASER_MODEL_DEFINITIONS)
+    assert f": {value} in " in typed
+
+
+def test_typed_numbers_skip_names_powers_and_spans():
+    text = "laser_27k at 27k, 2h, dx^2, dx^3/2 <!-- generated: x -->0.5<!-- end --> 10x 1.6e-14 -3"
+    assert [t.split(" in ")[0] for t in spans.typed_numbers(text)] == [
+        "line 1: 10x", "line 1: 1.6e-14", "line 1: -3"]
+
+
+def test_a_changed_stability_or_verification_figure_in_laser_model_is_caught(copy, generated):
+    text = (copy / "docs/laser-model.md").read_text()
+    for name in ("chi_arpack_27k", "fp_l2"):
+        value = spans.spans(text)[name]
+        plant(copy, "docs/laser-model.md", f"<!-- generated: {name} -->{value}<!-- end -->",
+              f"<!-- generated: {name} -->9{value}<!-- end -->")
+    problems = build.check(copy, generated)
+    assert {p.split(":")[1].strip() for p in problems} == {"chi_arpack_27k", "fp_l2"}
+
+
+def test_a_changed_number_in_laser_verification_is_caught(copy, generated):
+    plant(copy, "docs/laser-verification.md", "| 0.563 | 0.500 |", "| 0.564 | 0.500 |")
+    (problem, *_) = build.check(copy, generated)
+    assert problem.startswith("docs/laser-verification.md: page") and "0.564" in problem
+
+
+def test_the_stability_figures_are_of_the_main_job_operator():
+    """The power-method chi that ``studies/stability_figures.py`` recorded for the 27k
+    default operator is the one the main job's record prints."""
+    from psph.studies.pages import laser_model, stability
+
+    (row,) = [r for r in stability.record()["27k"] if r["scheme"] == "FMFS"
+              and r["kernel"] == "wendland_quintic" and r["h_over_dx"] == 1.5]
+    assert f"{row['chi_stable']:.3f}" == laser_model.spans()["chi_power_27k"]

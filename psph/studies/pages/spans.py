@@ -64,3 +64,28 @@ def differences(text: str, values: dict[str, str]) -> list[str]:
     have, want = spans(text), spans(expected)
     return [f"{name}: the page has {have[name].strip()!r}, the generator gives "
             f"{want[name].strip()!r}" for name in want if have[name] != want[name]]
+
+
+NUMBER = re.compile(r"(?<![\w.^/])[+-]?\d+(?:[.,]\d+)*(?:e[+-]?\d+)?(?:x(?!\w))?(?![\w.]\d|[\w])")
+"""A number in prose: ``26.7``, ``1.6e-14``, ``-6.2e-3``, ``125,000``, ``10x``; not the
+digits of a name (``laser_27k``, ``27k``, ``2h``), of a power (``dx^2``) or after a slash
+(``dx^3/2``)."""
+
+
+def typed_numbers(text: str, allowed=()) -> list[str]:
+    """Every number of ``text`` outside its generated spans and outside the matches of
+    the patterns ``allowed`` (what a page may type: definitions, inputs), as ``"line N:
+    number in '...context...'"``."""
+    def blank(m):
+        return re.sub(r"[^\n]", " ", m.group(0))
+
+    text = SPAN.sub(blank, text)
+    text = re.sub(r"\]\([^)]*\)", blank, text)  # link targets
+    for pattern in allowed:
+        text = re.sub(pattern, blank, text)
+    found = []
+    for m in NUMBER.finditer(text):
+        line = text.count("\n", 0, m.start()) + 1
+        context = " ".join(text[max(0, m.start() - 30):m.end() + 30].split())
+        found.append(f"line {line}: {m.group(0)} in {context!r}")
+    return found
