@@ -17,7 +17,7 @@ import numpy as np
 
 from psph.studies.convergence import melt_front
 from psph.studies.pages import laser_verification, stability
-from psph.studies.pages.readme import field, record
+from psph.studies.pages.records import field, record
 from psph.studies.pages.text import sci, span_of
 from psph.studies.results import CHECKOUT, RESULTS, read_csv
 
