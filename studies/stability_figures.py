@@ -22,7 +22,13 @@ those):
   surface scheme); and of a small sheet after removal, the rows next to the hole rebuilt
   with the interior scheme (``truncated_rows = "scheme"``) or with PSE;
 - ``rkc``: RKC's real stability interval over ``s^2`` and the stages it takes at four
-  times Euler's stable chi (``tests/test_spectrum.py``'s case).
+  times Euler's stable chi (``tests/test_spectrum.py``'s case);
+- ``moments``: BSH's relative error for quadratics on the lattice, its interior
+  stencil's second moment ``sum_j w_j x_j^2 / 2 - 1`` (``docs/numerics.md``);
+- ``couplings``: the rightmost eigenvalue over the spectral radius of a 60 um cube of the
+  sheet (``tests/test_hard_spectra.py``'s) for RKPM, CSPM and ICSPM with the cubic spline
+  at h = 1.5 dx with the shared pair weights (``coupling = "pairs"``), and for
+  ``psph.numerics.coupling.AVERAGE_GROWS``'s case with the averaged conductances.
 
 The docs builder (``python -m psph.studies.pages``) takes the figures from the JSON.
 """
@@ -41,10 +47,13 @@ from psph.cases import sheet as sheet_case
 from psph.numerics.integrate import INTEGRATORS, RKC
 from psph.numerics.kernels import KERNELS
 from psph.numerics.schemes import SCHEMES
-from psph.numerics.schemes.stability import _symbol_grid, interior_symbol, pse_blend
+from psph.numerics.coupling import AVERAGE_GROWS
+from psph.numerics.schemes.stability import (_symbol_grid, interior_stencil, interior_symbol,
+                                              pse_blend)
 from psph.parallel import world
 from psph.studies.pages.stability import RESULT
 from psph.studies.results import RESULTS
+from psph.studies.spectra import rightmost as rightmost_ratio
 from psph.studies.spectra import spectral_radius
 from psph.studies.verification import config, only, simulation
 
@@ -146,8 +155,39 @@ def rkc() -> dict:
             "euler_multiple": 4, "stages": RKC.stages_for(4 * EULER)}
 
 
+def moments() -> list[dict]:
+    rows = []
+    for kernel in KERNELS:
+        for h in H_OVER_DX:
+            offsets, w = interior_stencil("BSH", kernel, h)
+            rows.append({"kernel": kernel, "h_over_dx": h,
+                         "deviation": float(w @ offsets[:, 0] ** 2 / 2 - 1)})
+    return rows
+
+
+def cube(*overrides):
+    """The operator of a 60 um cube of the laser sheet, before any removal."""
+    cfg = config("laser_27k", "domain.lx=60e-6", "domain.ly=60e-6", "domain.lz=60e-6",
+                 *overrides)
+    return simulation(only(cfg), SELF)[1].operator.matrix()
+
+
+def couplings() -> list[dict]:
+    rows = [{"scheme": s, "kernel": "cubic_spline", "h_over_dx": 1.5, "walls": "mirror",
+             "coupling": "pairs"} for s in ("RKPM", "CSPM", "ICSPM")]
+    rows += [{"scheme": s, "kernel": k, "h_over_dx": h, "walls": walls, "coupling": "average"}
+             for s, k, h, walls in AVERAGE_GROWS]
+    for r in rows:
+        volumes = "cell" if r["walls"] == "mirror" else "full"
+        r["rightmost"] = rightmost_ratio(cube(*(f"numerics.{k}={r[k]}" for k in (
+            "scheme", "kernel", "h_over_dx", "walls", "coupling")), f"numerics.volumes={volumes}"))
+        print(r, flush=True)
+    return rows
+
+
 PARTS = {"symbols": symbols, "27k": lambda kernels: operators("27k", True, kernels),
-         "203k": lambda kernels: operators("203k", False, kernels), "modes": modes, "rkc": rkc}
+         "203k": lambda kernels: operators("203k", False, kernels), "modes": modes, "rkc": rkc,
+         "moments": moments, "couplings": couplings}
 BY_KERNEL = ("27k", "203k")
 
 

@@ -72,8 +72,9 @@ def _symbol_grid(points=25):
     return grid[1:]  # leave out k = 0
 
 
-def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.ndarray:
-    """``S(k) dx^2`` of the interior lattice stencil of ``scheme`` at wavenumbers ``k dx``."""
+def interior_stencil(scheme: str, kernel: str, h_over_dx: float) -> tuple:
+    """``(offsets, weights)`` of the interior row of ``scheme`` on the unit lattice
+    (``dx = 1``): the neighbours' offsets ``x_j`` and weights ``w_j``."""
     m = int(math.ceil(2.0 * h_over_dx)) + 1
     lattice = Lattice((-m, -m, -m), (m, m, m), 1.0)
     positions, gid, _ = lattice.generate()
@@ -84,8 +85,14 @@ def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.nd
     op = assemble_operator(positions, np.ones(len(positions)), neighbors, scheme, kernel,
                            h_over_dx, 1.0, active_rows=rows)
     col, w = op.row(centre)
+    return positions[col], w
+
+
+def interior_symbol(scheme: str, kernel: str, h_over_dx: float, k=None) -> np.ndarray:
+    """``S(k) dx^2`` of the interior lattice stencil of ``scheme`` at wavenumbers ``k dx``."""
+    offsets, w = interior_stencil(scheme, kernel, h_over_dx)
     k = _symbol_grid() if k is None else k
-    return (np.cos(k @ positions[col].T) - 1.0) @ w
+    return (np.cos(k @ offsets.T) - 1.0) @ w
 
 
 @functools.lru_cache(maxsize=None)
