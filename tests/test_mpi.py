@@ -172,3 +172,16 @@ def test_a_pulse_step_above_the_limit_is_refused_on_every_rank(comm):
     solo = run(GaussianPulse.of(dx=1.0, chi=5.0, auto_chi=True), comm.split(comm.rank))
     assert many["stability"]["chi"] == solo["stability"]["chi"]
     assert abs(many["L2"] - solo["L2"]) <= 1e-12 * solo["L2"]
+
+
+@pytest.mark.parametrize("method", ["labels", "void"])
+def test_cone_normals_do_not_depend_on_the_rank_count(comm, method):
+    """The carved cone's wall normals on 2 ranks are one rank's, bit for bit: the ghosts
+    see the SURFACE labels their owners opened (once they did not, and the labels'
+    colour function tilted the normals next to the cut)."""
+    from psph.studies.verification import cone_normals
+
+    many = np.sort(np.concatenate(comm.gather(cone_normals(comm, 45.0, method=method)["n_z"])
+                                  or [np.zeros(0)]))
+    solo = np.sort(cone_normals(comm.split(comm.rank), 45.0, method=method)["n_z"])
+    assert comm.all(not comm.is_root or np.array_equal(many, solo))

@@ -186,6 +186,7 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     mark_candidates(*op.columns(), np.arange(n), inside.astype(np.uint8),
                     case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
     case.label[inside] = labels.REMOVED
+    sim.halo.update(case.label)  # the ghosts' labels: candidates their owners opened
     if method == "labels":
         alive = case.label != labels.REMOVED
         op.rebuild_rows(np.arange(n), p, sim.particles.volume, alive,
