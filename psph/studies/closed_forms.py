@@ -150,7 +150,9 @@ def conductivity_slab(comm, dx) -> dict:
     shift = (BAND - 1) * dx  # the slab's z = 0 in the column
     cfg = column(dx, p["depth"] + 2 * shift, p["end"], f"material.conductivity_table={table}",
                  f"material.initial_temperature={p['T_0']!r}")
-    zs = np.linspace(0.0, cfg.domain.lz, 2 * BAND + int(round(p["depth"] / dx)) + 1)
+    # the closed form at every lattice layer, so the held particles take it exactly (the
+    # fixed layers interpolate the profile linearly between its points)
+    zs = np.arange(int(round(cfg.domain.lz / dx)) + 1) * dx
     profile = tuple((float(z), float(slab_temperature(z - shift, p, k0))) for z in zs)
     held = _fixed(cfg, top=p["T_1"], bottom=p["T_0"], layers=BAND, profile=profile)
     cfg = only(cfg, enthalpy=True, fixed_temperature=held)

@@ -48,8 +48,10 @@ def _cases():
         ("sphere_cooling", "centre excess at Fo = 0.1, surface held",
          [(5e-6, 4e-2), (2.5e-6, 1.2e-2), (1.25e-6, 5e-3)], 0.8,
          lambda c, dx: curved.sphere(c, dx)["error"]),
+        # the closed form held at the particles: 1.14e-6 and 1.17e-6 measured, the floor of
+        # the Kirchhoff map's chords (psph.physics.thermo.SUBDIVISIONS), not of the scheme
         ("conductivity_slab_kT", "steady T(z), max over T_1 - T_0",
-         [(2e-6, 2e-3), (1e-6, 5e-4)], None,
+         [(2e-6, 4e-6), (1e-6, 4e-6)], None,
          lambda c, dx: cf.conductivity_slab(c, dx)["error"]),
     ]
 
