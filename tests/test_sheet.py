@@ -125,7 +125,16 @@ def test_absorbed_power_on_a_flat_top_face(profile, factor):
 
 def test_loss_from_a_uniformly_hot_box():
     # the face areas add up to the box's area exactly; measured 0, allow round-off
-    assert verification.hot_box_loss(SELF)["error"] < 1e-13
+    assert verification.hot_box_loss(SELF)["error"] < 1e-15  # 1.4e-16: a few ulps of the sum
+
+
+def test_a_hot_box_cools_as_the_lumped_solution():
+    """The temperature history, not just the power: the mean (2.5e-5 of the 40 K drop
+    measured) and the hottest and coldest particles (8.4e-4: the inner profile that
+    conduction needs to carry the losses) against the lumped solution."""
+    r = verification.hot_box_cooling(SELF)
+    assert r["mean_error"] < 1e-4
+    assert r["error"] < 2.5e-3
 
 
 # --- normals --------------------------------------------------------------------------

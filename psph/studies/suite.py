@@ -36,8 +36,13 @@ def _cases():
         ("gaussian_spot_semi_infinite", "peak temperature rise at 20 us",
          [(5e-6, 0.2), (2.5e-6, 0.1), (1.25e-6, 0.05)], 0.8,
          lambda c, dx: v.gaussian_spot(c, dx)["error"]),
-        ("hot_box_losses", "convection + radiation power", [(5e-6, 1e-13)], None,
+        # the losses' sum over the box's faces: 1.4e-16 measured, a few ulps of the sum
+        ("hot_box_losses", "convection + radiation power", [(5e-6, 1e-15)], None,
          lambda c, dx: v.hot_box_loss(c)["error"]),
+        # 2.48e-5 and 2.51e-5 measured: the box's inner profile (its Biot number), not dx
+        ("hot_box_cooling", "mean T(t) against the lumped solution, over the drop",
+         [(5e-6, 1e-4), (2.5e-6, 1e-4)], None,
+         lambda c, dx: v.hot_box_cooling(c, dx=dx)["mean_error"]),
         ("absorbed_power", "Gaussian beam on a flat face", [(5e-6, 5e-5), (2.5e-6, 1e-5)],
          None, lambda c, dx: v.absorbed_power(c, dx)["error"]),
         ("stefan_one_phase", "front position at 20 us", [(2e-6, 5e-2), (1e-6, 2e-2),

@@ -199,3 +199,42 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     radial = ((p[rows, 0] - cx) * normal[:, 0] + (p[rows, 1] - cy) * normal[:, 1]) / r[rows]
     return {"count": int(rows.size), "n_z": normal[:, 2], "radial": radial,
             "exact_n_z": math.sin(a), "exact_radial": -math.cos(a)}
+
+
+def hot_box_cooling(comm, temperature=1000.0, end=0.02, dx=5e-6) -> dict:
+    """A uniformly hot box cooling by convection and radiation from every face, against
+    the lumped solution ``rho c V dT/dt = -A (h (T - T_inf) + eps sigma (T^4 - T_inf^4))``
+    (scipy's ``solve_ivp`` to ``rtol = 1e-12``), over the temperature drop (40 K in 0.02
+    s): ``mean_error``, the box's mean temperature (from its stored energy, summed over
+    the particles); ``error``, the hottest and the coldest particle. Conduction keeps the
+    box nearly uniform (its Biot number ``h_eff (V/A) / k`` is about 1.5e-5): the
+    particles stay within the inner profile's few hundredths of a kelvin of the lumped
+    solution (8e-4 of the drop, the same at 5 and 2.5 um), and the mean, whose losses
+    see that profile only at second order, within 2.5e-5."""
+    from scipy.integrate import solve_ivp
+
+    cfg = config("laser_27k", "domain.lx=30e-6", "domain.ly=40e-6", "domain.lz=20e-6",
+                 f"domain.dx={dx}", f"material.initial_temperature={temperature}",
+                 "numerics.scheme=PSE", f"time.end={end}")
+    cfg = only(cfg, convection=True, radiation=True)
+    series = base.run(cfg, comm)["series"]
+    d, m = cfg.domain, cfg.material
+    area, volume = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz), d.lx * d.ly * d.lz
+    c, r = cfg.effects.convection, cfg.effects.radiation
+
+    def rate(t, y):
+        q = c.coefficient * (y - c.ambient) + r.emissivity * r.stefan_boltzmann * (
+            y**4 - r.ambient**4)
+        return -area * q / (m.density * m.heat_capacity * volume)
+
+    t = np.array([row["time"] for row in series])
+    lumped = solve_ivp(rate, (0.0, t[-1]), [temperature], t_eval=t, method="DOP853",
+                       rtol=1e-12, atol=1e-9).y[0]
+    hottest = np.array([row["max_temperature"] for row in series])
+    coldest = np.array([row["min_temperature"] for row in series])
+    mean = temperature + np.array([row["stored"] for row in series]) / (
+        m.density * m.heat_capacity * volume)
+    drop = temperature - lumped[-1]
+    error = max(np.abs(hottest - lumped).max(), np.abs(coldest - lumped).max()) / drop
+    return {"error": float(error), "mean_error": float(np.abs(mean - lumped).max() / drop),
+            "drop": float(drop), "steps": len(series)}
