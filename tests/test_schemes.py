@@ -24,7 +24,9 @@ EXACT, NO, CLOSE = "exact", "no", "close"
 # scheme: (constant, linear jittered, quadratic regular, quadratic jittered)
 TABLE = {
     "BSH": (EXACT, NO, CLOSE, NO),
-    "PSE": (EXACT, NO, CLOSE, NO),
+    # psph's PSE is normalised to the regular lattice's discrete second moment
+    # (docs/numerics.md): quadratics come out exact there (5e-15 measured)
+    "PSE": (EXACT, NO, EXACT, NO),
     "RKPM": (EXACT, EXACT, NO, NO),
     "CSPM": (EXACT, EXACT, EXACT, NO),
     "ICSPM": (EXACT, EXACT, EXACT, EXACT),
@@ -93,13 +95,10 @@ def judge(cell, rel, scheme, kernel, h_over_dx):
         assert rel < 1e-8
     elif cell == NO:
         assert rel > 1e-6
-    else:
-        assert rel < 0.02 or scheme == "BSH"
-        if scheme == "BSH":
-            # BSH's error on the lattice is its discrete second-moment deviation, exactly.
-            # It is below 2% except for Wendland at h = 1.25 dx, where it is 2.07%.
-            assert rel == pytest.approx(abs(bsh_lattice_deviation(h_over_dx, kernel)), rel=1e-6)
-            assert rel < 0.021
+    else:  # only BSH on the regular lattice: its error is its discrete second moment's
+        # deviation, exactly (6.2e-4 to 2.07e-2 over the kernels and h: that number, to 1e-6)
+        assert scheme == "BSH"
+        assert rel == pytest.approx(abs(bsh_lattice_deviation(h_over_dx, kernel)), rel=1e-6)
 
 
 @pytest.mark.parametrize("h_over_dx", [1.25, 1.5])
