@@ -40,7 +40,7 @@ def _cases():
         ("hot_box_losses", "convection + radiation power", [(5e-6, 1e-15)], None,
          lambda c, dx: v.hot_box_loss(c)["error"]),
         # 2.48e-5 and 2.51e-5 measured: the box's inner profile (its Biot number), not dx
-        ("hot_box_cooling", "mean T(t) against the lumped solution, over the drop",
+        ("hot_box_cooling", "mean T(t) vs lumped, over the drop",
          [(5e-6, 1e-4), (2.5e-6, 1e-4)], None,
          lambda c, dx: v.hot_box_cooling(c, dx=dx)["mean_error"]),
         ("absorbed_power", "Gaussian beam on a flat face", [(5e-6, 5e-5), (2.5e-6, 1e-5)],
