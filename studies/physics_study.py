@@ -5,8 +5,6 @@
     mpirun -n 2 .venv/bin/python studies/physics_study.py --sizes 27k,203k   # 1 minute
     .venv/bin/python studies/physics_study.py --from-run out/drilling_12500k --models vaporisation \
         --sizes 12500k --tag 12500k --window-from docs/results/physics_convergence.csv
-    mpirun -n 2 .venv/bin/python studies/physics_study.py --sizes 1600k_h1.5 --tag h15 \
-        --window-from docs/results/physics_convergence.csv   # 1.6M at h = 1.5 dx, 30 min
 
 The seed's case (100 W, 150 us, r_b = 25 um on a 100 x 200 x 150 um sheet) at the seed's
 four resolutions (27k, 203k, 672k, 1.6M particles: dx = 5, 2.5, 1.67, 1.25 um; h = 1.5 dx,

@@ -123,6 +123,33 @@ def test_absorbed_power_on_a_flat_top_face(profile, factor):
     assert r["absorbers"] == r["columns"]  # every top-face particle absorbs
 
 
+@pytest.mark.parametrize("radius", [2e-6, 3e-6, 5e-6, 10e-6, 25e-6])
+def test_every_beam_radius_deposits_the_beams_power_on_the_intact_face(radius):
+    """The drilling scene's beam (a_L P_L = 40 W, integrated over each column) on its
+    intact face at dx = 5 um: 40 W to 1e-13 where the face catches the whole beam (a
+    few ulps of the column sum measured), and 39.9975 W at r_b = 25 um, where the
+    Gaussian's tails beyond the face (erf) take 6.3e-5. Sampled at the columns' centres
+    the 2 um beam deposited 159 W."""
+    import math
+
+    cfg = config("drilling", f"effects.laser.beam_radius={radius}")
+    case, sim = simulation(cfg, SELF)
+    laser = next(e for e in sim.effects if e.name == "laser")
+    d = cfg.domain
+    caught = (math.erf(math.sqrt(2) * d.lx / 2 / radius)
+              * math.erf(math.sqrt(2) * d.ly / 2 / radius))
+    assert case.beam["profile_W"] == pytest.approx(40.0, rel=1e-15)
+    assert laser.power == pytest.approx(40.0 * caught, rel=1e-13)
+    assert laser.power == pytest.approx(40.0, rel=1e-3)  # the issue's bar: 40 W within 0.1%
+
+
+def test_a_beam_narrower_than_two_dx_is_warned_of(capfd, caplog):
+    case, sim = simulation(config("drilling", "effects.laser.beam_radius=3e-6"), SELF)
+    err = capfd.readouterr().err + caplog.text  # psph's logger, or pytest's capture of it
+    assert "effects.laser.beam_radius = 3e-06 m is under 2 dx" in err
+    assert "it needs dx <= 1.5e-06 m" in err
+
+
 def test_loss_from_a_uniformly_hot_box():
     # the face areas add up to the box's area exactly; measured 0, allow round-off
     assert verification.hot_box_loss(SELF)["error"] < 1e-15  # 1.4e-16: a few ulps of the sum

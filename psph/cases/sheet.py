@@ -175,6 +175,10 @@ class SheetCase(Case):
         watchdog = Watchdog(cfg.watchdog, self.label)
         self.reporter = sheet_report.SheetReport(self, watchdog)
         effects = build_effects(cfg.effects.named(), self.context)
+        laser = next((e for e in effects if e.name == "laser"), None)
+        # what the beam puts into the intact face (its absorbers at set-up), for a person
+        self.beam = None if laser is None else {
+            "intact_face_W": comm.sum(laser.power), "profile_W": laser.params.absorbed_power}
         hooks = {"pairs": [self.couple_rows], "average": [self.average_rows]}
         self.sim = Simulation(built, field, self.context, effects,
                               checks=[watchdog, self.reporter],
@@ -319,7 +323,8 @@ class SheetCase(Case):
         st = sim.stability
         return (f"valid sheet scene; {particles} particles, {sim.steps} steps of "
                 f"{sim.dt:.4g} s, chi {st['chi']} (stable up to {st['chi_stable']:.4g}), "
-                f"effects: {', '.join(e.name for e in sim.effects) or 'none'}")
+                f"effects: {', '.join(e.name for e in sim.effects) or 'none'}"
+                + "".join(f"; {line}" for line in sheet_report.beam_line(self.beam)))
 
     def report(self, result: dict, scene_name: str) -> str:
         return sheet_report.format_summary(scene_name, result["summary"], self.out_dir)

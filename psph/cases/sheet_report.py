@@ -202,6 +202,7 @@ class SheetReport:
             "particles": comm.sum(sim.particles.n_owned), "ranks": comm.size,
             "steps": sim.step_index, "dt": sim.dt, "t_end": sim.t,
             "effects": [e.name for e in sim.effects],
+            **({"beam": case.beam} if case.beam is not None else {}),
             **({"workpiece": case.workpiece.describe()} if case.workpiece.solid else {}),
             "removed_volume_pct": last.get("removed_volume_pct", 0.0),
             "full_penetration": bool(last.get("full_penetration", 0)),
@@ -242,6 +243,17 @@ def beam_radius(config) -> float:
     return laser.beam_radius if laser is not None else LaserParams().beam_radius
 
 
+def beam_line(beam) -> list:
+    """``beam: ... W absorbed on the intact face``, with what the profile carries over a
+    whole plane (``a_L P_L``, or half of it as printed); none without a laser."""
+    if beam is None:
+        return []
+    carried = beam["profile_W"]
+    of = ("a uniform flux" if carried == float("inf")
+          else f"the profile carries {carried:.4g} W")
+    return [f"beam: {beam['intact_face_W']:.4g} W absorbed on the intact face ({of})"]
+
+
 def format_summary(name: str, s: dict, out_dir: str) -> str:
     """The summary of a sheet run for a person."""
     e = s["energy"]
@@ -258,6 +270,7 @@ def format_summary(name: str, s: dict, out_dir: str) -> str:
         f"{s['t_end'] * 1e6:.4g} us; chi {s['stability']['chi']} (stable up to "
         f"{s['stability']['chi_stable']:.3g})",
         f"  effects: {', '.join(s['effects']) or 'none (conduction only)'}",
+        *(f"  {line}" for line in beam_line(s.get("beam"))),
         *_part_line(s.get("workpiece")),
         f"  removed volume {s['removed_volume_pct']:.2f} % of the beam cylinder; "
         f"full penetration: {pen}; depth {s['penetration_depth'] * 1e6:.2f} um",

@@ -12,6 +12,10 @@ PROFILES = ("as_printed", "normalised", "uniform")
 NORMAL_FACTORS = ("nz", "none")
 ABSORBERS = ("exposed", "all_surface")
 NORMALS = ("void", "labels")
+SAMPLINGS = ("column", "centre")
+RESOLVED_RADIUS = 2.0
+"""A beam narrower than this many dx is not resolved by the lattice: a warning names the
+dx it needs."""
 
 
 @schema("laser", order=10)
@@ -30,6 +34,7 @@ class LaserParams:
     normal_factor: str = "nz"
     absorbers: str = "exposed"
     normals: str = "void"
+    sampling: str = "column"  # the profile integrated over each column, or at its centre
 
     def __post_init__(self):
         s = "effects.laser"
@@ -45,6 +50,7 @@ class LaserParams:
         require.choice(s, "normal_factor", self.normal_factor, NORMAL_FACTORS)
         require.choice(s, "absorbers", self.absorbers, ABSORBERS)
         require.choice(s, "normals", self.normals, NORMALS)
+        require.choice(s, "sampling", self.sampling, SAMPLINGS)
 
     def check_scene(self, config) -> None:
         """The beam must hit the top face and be on before the run ends."""
@@ -76,6 +82,14 @@ class LaserParams:
                 f"put the beam axis at (x, y) = ({x:.4g}, {y:.4g}) m, where it misses the part "
                 f"(offsets are from the centre of its x-y extent [{lo[0]:.4g}, {hi[0]:.4g}] x "
                 f"[{lo[1]:.4g}, {hi[1]:.4g}] m)")
+
+    @property
+    def absorbed_power(self) -> float:
+        """The power the profile carries over a whole plane (``a_L P_L``, or half of it as
+        printed; the uniform profile's is unbounded)."""
+        if self.profile == "uniform":
+            return math.inf
+        return self.peak_intensity * math.pi * self.beam_radius**2 / 2.0
 
     @property
     def peak_intensity(self) -> float:

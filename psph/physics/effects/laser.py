@@ -11,9 +11,12 @@ Which particles absorb, and how much (every choice is a scene option, see
   material shadows everything below it; it absorbs if it is a surface particle with
   ``n_z > 0``. ``"all_surface"``: every live surface particle with ``n_z > 0``
   absorbs, shadowed or not.
-- The power of an absorber is ``P_i = f(n_z) I(r_i) A_i``, with ``A_i = dx^2`` times
+- The power of an absorber is ``P_i = f(n_z) I_i A_i``, with ``A_i = dx^2`` times
   the part of the column's cross-section inside the box (1/2 at an x or y face) and
-  ``I(r) = a_L P_L / (pi r_b^2) exp(-2 r^2 / r_b^2)``.
+  ``I(r) = a_L P_L / (pi r_b^2) exp(-2 r^2 / r_b^2)``: ``sampling = "column"`` (default)
+  takes ``I_i``, the mean of ``I`` over that cross-section (:meth:`Laser.column_mean`),
+  so every beam radius deposits the power that falls on an intact face; ``"centre"``
+  takes ``I`` at the column's centre (the seed's scenes).
 - ``normals = "void"`` (default): the normal is the gradient of a colour function
   that is 1 in the void (removed particles, and the space above the top face) and 0
   in the material (:func:`psph.physics.normals.void_normals`): it points where the beam comes
@@ -38,11 +41,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.special import erf, erfc
 
+from psph.log import logger
 from psph.physics.absorbers import ColumnTops, SurfaceList
 from psph.physics.normals import VoidNormals, colour_normals, normals, void_normals
 from psph.geometry import labels
-from psph.config.effects.laser import LaserParams
+from psph.config.effects.laser import RESOLVED_RADIUS, LaserParams
 from psph.physics.effects.base import Source, register
 
 
@@ -66,6 +71,14 @@ class Laser(Source):
         n = ctx.n_owned
         gid = ctx.particles.gid[:n]
         self.column_area = ctx.workpiece.column_area(gid)
+        self.column_intensity = (self.column_mean(lattice, ctx.ijk[:n])
+                                 if params.sampling == "column"
+                                 else self.intensity(ctx.particles.positions[:n]))
+        if params.beam_radius < RESOLVED_RADIUS * lattice.dx and ctx.comm.is_root:
+            logger(ctx.comm).warning(
+                f"effects.laser.beam_radius = {params.beam_radius:.3g} m is under "
+                f"{RESOLVED_RADIUS:g} dx (dx = {lattice.dx:.3g} m): the lattice does not resolve "
+                f"the beam; it needs dx <= {params.beam_radius / RESOLVED_RADIUS:.3g} m")
         # a part's boundary takes its normals from the mesh until removal reaches it
         self.geometric = ctx.workpiece.normals(gid)
         self.touched = np.zeros(n, dtype=np.bool_)
@@ -94,6 +107,29 @@ class Laser(Source):
             return np.full(positions.shape[0], p.peak_intensity)
         r2 = (positions[:, 0] - self.axis_x) ** 2 + (positions[:, 1] - self.axis_y) ** 2
         return p.peak_intensity * np.exp(-2.0 * r2 / p.beam_radius**2)
+
+    def column_mean(self, lattice, ijk) -> np.ndarray:
+        """The mean of ``I`` over each particle's lattice column: the profile integrated
+        over the column's cross-section inside the lattice's box (``dx`` wide, centred on
+        the node, half at a face), over its area. For the Gaussian the integral is
+        separable, ``I(0) prod_axes (r_b/2) sqrt(pi/2) [erf(u_b) - erf(u_a)] / (b - a)`` with
+        ``u = sqrt(2) (x - x_axis) / r_b``, so every beam radius deposits on an intact
+        face the power that falls on it."""
+        p = self.params
+        if p.profile == "uniform":
+            return np.full(len(ijk), p.peak_intensity)
+        mean = np.full(len(ijk), p.peak_intensity)
+        s = math.sqrt(2.0) / p.beam_radius
+        for axis, centre in ((0, self.axis_x), (1, self.axis_y)):
+            node = lattice.lo[axis] + ijk[:, axis] * lattice.dx
+            a = np.maximum(node - 0.5 * lattice.dx, lattice.lo[axis])
+            b = np.minimum(node + 0.5 * lattice.dx, lattice.hi[axis])
+            ua, ub = s * (a - centre), s * (b - centre)
+            # erfc on the far side of the axis keeps the tails' digits
+            span = np.where(ua >= 0.0, erfc(ua) - erfc(ub),
+                            np.where(ub <= 0.0, erfc(-ub) - erfc(-ua), erf(ub) - erf(ua)))
+            mean *= 0.5 * math.sqrt(math.pi) * span / (s * (b - a))
+        return mean
 
     def refresh(self, changed=None):
         """Find the absorbers and their power after the labels changed.
@@ -129,7 +165,7 @@ class Laser(Source):
         keep = nz > 0.0
         rows, nz = rows[keep], nz[keep]
         factor = nz if self.params.normal_factor == "nz" else np.ones_like(nz)
-        power = factor * self.intensity(ctx.particles.positions[rows]) * self.column_area[rows]
+        power = factor * self.column_intensity[rows] * self.column_area[rows]
         self.index = rows
         self.normal_z = nz
         self.rate = power / ctx.heat_capacity[rows]

@@ -136,11 +136,11 @@ def verify_section():
 
 
 def ladder(rows, extra, model):
-    """The model's runs at h = 1.5 dx (27k, 203k, 672k, and 1.6M from ``--tag h15``, and
-    12.5M from ``--tag 12500k`` where it was run), coarsest first, and its 1.6M run at the
+    """The model's runs at h = 1.5 dx (27k, 203k, 672k and 1.6M, ``1600k_h1.5``; and 12.5M
+    from ``--tag 12500k`` where it was run), coarsest first, and its 1.6M run at the
     seed's h = 1.25 dx (None if absent)."""
     mine = {r["size"]: r for r in rows if r["model"] == model}
-    seq = [mine[s] for s in SIZES[:3] if s in mine]
+    seq = [mine[s] for s in (*SIZES[:3], "1600k_h1.5") if s in mine]
     seq += [r for r in extra if r["model"] == model]
     return sorted(seq, key=lambda r: -r["dx_um"]), mine.get("1600k")
 
@@ -152,18 +152,25 @@ def size_name(size) -> str:
 
 def convergence_section():
     path = RESULTS / "physics_convergence.csv"
+    finest = (RESULTS / "physics_convergence_12500k.csv").exists()
     out = ["## 3. Convergence of the drilling result", "",
            "The seed's case at its four resolutions (`studies/physics_study.py`), all at "
-           "h = 1.5 dx, and for vaporisation a fifth, 12.5M particles at dx = 0.625 um "
-           "(`drilling_12500k`, run apart and read with `--from-run`; issue 13) (the 1.6M "
+           "h = 1.5 dx"
+           + (", and for vaporisation a fifth, 12.5M particles at dx = 0.625 um "
+              "(`drilling_12500k`, run apart and read with `--from-run`; issue 13)"
+              if finest else "")
+           + " (the 1.6M "
            "runs once more at the seed's h = 1.25 dx, as `laser_1600k`: the last row of each "
-           "table, outside the sequence). The front velocity is the "
+           "table, outside the sequence). The drilling scene's beam carries a_L P_L: "
+           "`profile = \"normalised\"`, the flux per projected area, integrated over each "
+           "column (issue 22). The front velocity is the "
            "slope of the mean removed depth within 12.5 um of the axis against time, fitted "
            "over 20% to 80% of the smallest final depth of the model's runs (the same "
            "depths at every resolution; it moves by a particle's volume over tens of "
            "columns, not by a whole dx). Orders of the front velocity: **ratio 2**, the "
            "three-grid order `log2(d12 / d23)` of dx = 5, 2.5 and 1.25 um (27k, 203k, "
-           "1.6M), and of 2.5, 1.25 and 0.625 um where 12.5M was run; **successive**, that of each three successive resolutions (unequal "
+           "1.6M)" + (", and of 2.5, 1.25 and 0.625 um where 12.5M was run" if finest else "")
+           + "; **successive**, that of each three successive resolutions (unequal "
            "ratios; a dash where the differences change sign or shrink more slowly than any "
            "positive power of dx allows); **fit**, the least-squares `v = v_inf + C dx^p` "
            "over them all. The change is relative to the finer run. The loop column is "
@@ -172,7 +179,7 @@ def convergence_section():
     if not path.exists():
         return out
     rows = read_csv(path)
-    extra = [r for tag in ("h15", "12500k") if (RESULTS / f"physics_convergence_{tag}.csv").exists()
+    extra = [r for tag in ("12500k",) if (RESULTS / f"physics_convergence_{tag}.csv").exists()
              for r in read_csv(RESULTS / f"physics_convergence_{tag}.csv")]
     models = list(dict.fromkeys(r["model"] for r in rows))
     for model in models:
@@ -207,9 +214,11 @@ def convergence_section():
             fine = next((r for r in seq if math.isclose(r["dx_um"], 1.25)), seq[-1])
             shrink = all(abs(v[k + 1] - v[k]) < abs(v[k] - v[k - 1]) for k in range(1, n - 1))
             orders = ", ".join(f"{fmt(o, '.2f')} to dx = {d:g} um" for d, o in ratio2)
-            out += [f"Front velocity: order {orders} (ratio 2), least-squares "
-                    f"order {p:.2f} with `v_inf` = {v_inf:.4f} m/s; successive differences "
-                    + ", ".join(f"{v[k + 1] - v[k]:+.4f}" for k in range(n - 1))
+            fitted = (f"least-squares order {p:.2f} with `v_inf` = {v_inf:.4f} m/s" if shrink
+                      else "no least-squares order (the differences do not shrink, so no "
+                           "power of dx fits them)")
+            out += [f"Front velocity: order {orders} (ratio 2), {fitted}; successive "
+                    "differences " + ", ".join(f"{v[k + 1] - v[k]:+.4f}" for k in range(n - 1))
                     + f" m/s ({'shrinking' if shrink else 'not shrinking'}); "
                     f"{size_name(seq[-2]['size'])} against {size_name(seq[-1]['size'])}: "
                     f"{abs(v[-1] - v[-2]) / v[-1]:.1%} in the front velocity, "
