@@ -348,3 +348,16 @@ def test_the_absorbers_and_loss_lists_kept_from_the_changed_particles_are_the_fu
     laser.refresh()  # everything from the labels
     assert np.array_equal(laser.index, index) and laser.rate.tobytes() == rate.tobytes()
     assert laser.power == power and removals > 10
+
+
+def test_the_summary_records_a_uniform_beam_without_infinity(tmp_path):
+    """A uniform flux carries no finite total: the beam's record in summary.json says
+    None (null), not Infinity."""
+    import json
+
+    import psph
+
+    psph.run(psph.load("flat_plate", ["time.end=2e-6", "effects.laser.end=2e-6"]),
+             out=str(tmp_path))
+    beam = json.loads((tmp_path / "summary.json").read_text())["beam"]
+    assert beam["profile_W"] is None and beam["intact_face_W"] > 0

@@ -249,8 +249,7 @@ def beam_line(beam) -> list:
     if beam is None:
         return []
     carried = beam["profile_W"]
-    of = ("a uniform flux" if carried == float("inf")
-          else f"the profile carries {carried:.4g} W")
+    of = "a uniform flux" if carried is None else f"the profile carries {carried:.4g} W"
     return [f"beam: {beam['intact_face_W']:.4g} W absorbed on the intact face ({of})"]
 
 

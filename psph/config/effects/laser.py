@@ -84,11 +84,11 @@ class LaserParams:
                 f"[{lo[1]:.4g}, {hi[1]:.4g}] m)")
 
     @property
-    def absorbed_power(self) -> float:
+    def absorbed_power(self) -> float | None:
         """The power the profile carries over a whole plane (``a_L P_L``, or half of it as
-        printed; the uniform profile's is unbounded)."""
+        printed; None for the uniform profile, which has no bound)."""
         if self.profile == "uniform":
-            return math.inf
+            return None
         return self.peak_intensity * math.pi * self.beam_radius**2 / 2.0
 
     @property
