@@ -138,20 +138,34 @@ def absorbed_power(comm, dx=2.5e-6, **laser) -> dict:
             "nominal": cfg.effects.laser.absorptivity * cfg.effects.laser.power}
 
 
-def hot_box_loss(comm, temperature=1000.0) -> dict:
-    """Convection and radiation from a uniformly hot box against ``q_l`` times its area."""
+def hot_box(temperature, *overrides) -> Sheet:
+    """A 30 x 40 x 20 um box at ``temperature``, losing heat by convection and radiation
+    from every face (no beam, no removal)."""
     cfg = config("laser_27k", "domain.lx=30e-6", "domain.ly=40e-6", "domain.lz=20e-6",
                  f"material.initial_temperature={temperature}", "numerics.scheme=PSE",
-                 "time.end=1e-6")
-    cfg = only(cfg, convection=True, radiation=True)
-    row = base.run(cfg, comm)["series"][0]
+                 *overrides)
+    return only(cfg, convection=True, radiation=True)
+
+
+def box_area(cfg) -> float:
     d = cfg.domain
-    area = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz)
+    return 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz)
+
+
+def surface_loss(cfg, temperature):
+    """``q_l = h_c (T - T_inf) + eps sigma (T^4 - T_inf^4)`` of the box's losses (W/m^2)."""
     c, r = cfg.effects.convection, cfg.effects.radiation
-    q_l = c.coefficient * (temperature - c.ambient) + r.emissivity * r.stefan_boltzmann * (
+    return c.coefficient * (temperature - c.ambient) + r.emissivity * r.stefan_boltzmann * (
         temperature**4 - r.ambient**4)
-    return {"loss": row["lost_power"], "exact": q_l * area,
-            "error": abs(row["lost_power"] - q_l * area) / (q_l * area)}
+
+
+def hot_box_loss(comm, temperature=1000.0) -> dict:
+    """Convection and radiation from a uniformly hot box against ``q_l`` times its area."""
+    cfg = hot_box(temperature, "time.end=1e-6")
+    row = base.run(cfg, comm)["series"][0]
+    exact = surface_loss(cfg, temperature) * box_area(cfg)
+    return {"loss": row["lost_power"], "exact": exact,
+            "error": abs(row["lost_power"] - exact) / exact}
 
 
 def flat_face_normals(comm, dx=5e-6, method="void") -> np.ndarray:
@@ -213,19 +227,13 @@ def hot_box_cooling(comm, temperature=1000.0, end=0.02, dx=5e-6) -> dict:
     see that profile only at second order, within 2.5e-5."""
     from scipy.integrate import solve_ivp
 
-    cfg = config("laser_27k", "domain.lx=30e-6", "domain.ly=40e-6", "domain.lz=20e-6",
-                 f"domain.dx={dx}", f"material.initial_temperature={temperature}",
-                 "numerics.scheme=PSE", f"time.end={end}")
-    cfg = only(cfg, convection=True, radiation=True)
+    cfg = hot_box(temperature, f"domain.dx={dx}", f"time.end={end}")
     series = base.run(cfg, comm)["series"]
     d, m = cfg.domain, cfg.material
-    area, volume = 2 * (d.lx * d.ly + d.ly * d.lz + d.lx * d.lz), d.lx * d.ly * d.lz
-    c, r = cfg.effects.convection, cfg.effects.radiation
+    area, volume = box_area(cfg), d.lx * d.ly * d.lz
 
     def rate(t, y):
-        q = c.coefficient * (y - c.ambient) + r.emissivity * r.stefan_boltzmann * (
-            y**4 - r.ambient**4)
-        return -area * q / (m.density * m.heat_capacity * volume)
+        return -area * surface_loss(cfg, y) / (m.density * m.heat_capacity * volume)
 
     t = np.array([row["time"] for row in series])
     lumped = solve_ivp(rate, (0.0, t[-1]), [temperature], t_eval=t, method="DOP853",

@@ -341,7 +341,7 @@ def conduction_section():
     rows = latest("bench_conduction.csv", "scene", "ranks")
     out = ["## Conduction against the memory traffic (`benchmarks/bench_conduction.py`)", ""]
     if not rows:
-        return out + missing("(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py)")
+        return out + missing("mpirun -n 2 .venv/bin/python benchmarks/bench_conduction.py")
     out += [f"The conduction of one step (the halo exchange and one operator product, as the "
             f"scene runs it: template rows, stencil rows, the pair coupling) against the least "
             f"traffic it needs (nothing a nonzero of a stencil row, which is swept at fixed "
@@ -382,8 +382,8 @@ def conduction_section():
                 f"template row's columns read, as before the stencil rows) would allow "
                 f"{r['csr_bound_ms']:.1f} ms at this bandwidth: the conduction takes "
                 f"{r['conduction_ms'] / r['csr_bound_ms']:.2f} times that."]
-    return out + ["", "`(cd run && mpirun -n 2 ../.venv/bin/python bench_conduction.py "
-                  "--scene laser_1600k)`", ""]
+    return out + ["", "`mpirun -n 2 .venv/bin/python benchmarks/bench_conduction.py "
+                  "--scene laser_1600k`", ""]
 
 
 def scale_section():
