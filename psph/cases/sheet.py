@@ -171,11 +171,15 @@ class SheetCase(Case):
             material=mat, lattice=self.lattice, workpiece=self.workpiece, ijk=self.ijk,
             label=self.label,
             heat_capacity=self.heat_capacity, kernel=cfg.numerics.kernel, dt=built.dt,
-            changed=np.zeros(n, dtype=np.bool_), rebuild_rows=self.rebuild_rows)
+            changed=np.zeros(n, dtype=np.bool_), rebuild_rows=self.rebuild_rows,
+            face_spread=self._face_spread(built))
         watchdog = Watchdog(cfg.watchdog, self.label)
         self.reporter = sheet_report.SheetReport(self, watchdog)
         effects = build_effects(cfg.effects.named(), self.context)
         laser = next((e for e in effects if e.name == "laser"), None)
+        removal = next((e for e in effects if e.name == "removal"), None)
+        if removal is not None:  # what leaves in a step is not the watchdog's
+            watchdog.leaving = removal.molten
         # what the beam puts into the intact face (its absorbers at set-up), for a person
         self.beam = None if laser is None else {
             "intact_face_W": comm.sum(laser.power), "profile_W": laser.params.absorbed_power}
@@ -187,6 +191,23 @@ class SheetCase(Case):
         comm.barrier()
         self.setup_times = {**built.timings, "setup": comm.max(time.perf_counter() - t_start)}
         return self.sim
+
+    def _face_spread(self, built):
+        """The top face's flux images (:mod:`psph.numerics.face_images`) where the scene's
+        beam meets a mirrored top face and ``numerics.surface_flux = "images"``; None
+        otherwise (collective)."""
+        cfg = self.config
+        num = cfg.numerics
+        if (num.surface_flux != "images" or num.walls != "mirror" or self.workpiece.solid
+                or cfg.effects.named().get("laser") is None):
+            return None
+        from psph.numerics import face_images
+
+        p = built.particles
+        n = p.n_owned
+        return face_images.build(p.positions, p.volume, n, built.operator, built.halo,
+                                 self.lattice.lo, self.lattice.hi,
+                                 self.workpiece.column_area(p.gid[:n]))
 
     # --- the run's observers ---------------------------------------------------------
     def observers(self, sim, keep_fields=False, progress=None) -> list:

@@ -48,6 +48,7 @@ class SheetReport:
         self.axis = case.workpiece.axis_column(cx + (laser.offset_x if laser else 0.0),
                                                cy + (laser.offset_y if laser else 0.0))
         self.bottoms = case.workpiece.column_bottoms()
+        self._never = np.zeros(0)  # no removal: no removal times
 
     # --- a check of the step: the temperatures before removal --------------------------
     def local_figures(self, sim) -> list:
@@ -99,16 +100,19 @@ class SheetReport:
         n = sim.particles.n_owned
         lattice = case.lattice
         top, thickness = self.axis
+        removal = sim.effect("removal")
+        when = removal.removed_time if removal is not None else self._never
         local = _statistics(sim.field, sim.temperature(sim.field), sim.previous, case.label,
                             case.heat_capacity,
                             sim.particles.volume, sim.particles.positions, case.ijk, n,
                             case.config.material.initial_temperature, top, self.bottoms,
-                            lattice.counts[0])
-        (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise) = local
+                            lattice.counts[0], when)
+        (removed_volume, n0, n1, n2, n3, stored, full_pen, max_t, min_t, depth, rise,
+         through) = local
         sums, maxs = sim.comm.sum_and_max(
             [removed_volume, n0, n1, n2, n3, stored, full_pen, absorbed, lost],
             [max_t, -min_t, depth, rise, self._rebuilt_bound, self._before[0],
-             -self._before[1], self._source_rise])
+             -self._before[1], self._source_rise, -through])
         self._rebuilt_bound = 0.0
         self._check_bound(sim, float(maxs[4]))
         ledger = sim.context.ledger
@@ -117,7 +121,9 @@ class SheetReport:
         cylinder = math.pi * beam_radius(case.config) ** 2 * thickness  # > 0 (axis_column)
         full = sums[6] > 0
         if full and math.isnan(self.penetration_time):
-            self.penetration_time = sim.t
+            # when the first bottom particle went (within the step, with the cascade)
+            first = -float(maxs[8])
+            self.penetration_time = first if math.isfinite(first) else sim.t
         ex = self.extremes
         ex["max_temperature"] = max(ex["max_temperature"], maxs[0])
         ex["min_temperature"] = min(ex["min_temperature"], -maxs[1])
@@ -303,9 +309,11 @@ def _part_line(w) -> list:
 
 @njit(cache=True)
 def _statistics(state, temperature, previous, label, heat_capacity, volume, positions, ijk, n,
-                t0, top, bottoms, nx):
+                t0, top, bottoms, nx, when):
     """Local sums and extremes of a step: the stored energy from the state variable, the
-    temperature range and the one-step rise of the state over the live particles."""
+    temperature range and the one-step rise of the state over the live particles, and the
+    earliest removal time of a particle at the bottom of its column (``when``: removal
+    times, nan for none; an empty array: none kept)."""
     removed_volume = 0.0
     counts = np.zeros(4)
     stored = 0.0
@@ -314,6 +322,7 @@ def _statistics(state, temperature, previous, label, heat_capacity, volume, posi
     min_t = np.inf
     depth = 0.0
     rise = 0.0
+    through = np.inf
     for i in range(n):
         lab = label[i]
         counts[lab] += 1.0
@@ -322,6 +331,8 @@ def _statistics(state, temperature, previous, label, heat_capacity, volume, posi
             depth = max(depth, top - positions[i, 2])
             if ijk[i, 2] == bottoms[ijk[i, 0] + nx * ijk[i, 1]]:
                 full = 1.0
+                if when.shape[0] and when[i] == when[i]:
+                    through = min(through, when[i])
             continue
         u = state[i]
         t = temperature[i]
@@ -330,4 +341,4 @@ def _statistics(state, temperature, previous, label, heat_capacity, volume, posi
         min_t = min(min_t, t)
         rise = max(rise, u - previous[i])
     return (removed_volume, counts[0], counts[1], counts[2], counts[3], stored, full, max_t,
-            min_t, depth, rise)
+            min_t, depth, rise, through)

@@ -18,6 +18,7 @@ from psph.numerics.schemes import SCHEMES
 
 WALLS = ("mirror", "one_sided")
 TRUNCATED_ROWS = ("surface_scheme", "scheme")
+SURFACE_FLUXES = ("images", "particle")
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,9 @@ class SheetNumerics(Numerics):
     walls: str = "mirror"  # box faces reflect (mirror images); "one_sided": they do not
     truncated_rows: str = "surface_scheme"  # rows that lose a neighbour to removal: or "scheme"
     template: bool = True  # bulk rows share one template row's weights (a faster product)
+    # the beam's flux on the mirrored top face: carried by the images of the rows under it
+    # (second order, psph.numerics.face_images), or put into the face particle (the seed)
+    surface_flux: str = "images"
 
     def __post_init__(self):
         super().__post_init__()
@@ -83,6 +87,7 @@ class SheetNumerics(Numerics):
         require.choice(s, "volumes", self.volumes, VOLUMES)
         require.choice(s, "walls", self.walls, WALLS)
         require.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
+        require.choice(s, "surface_flux", self.surface_flux, SURFACE_FLUXES)
         if self.walls == "mirror" and self.volumes != "cell":
             raise ValueError(
                 f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "

@@ -12,8 +12,9 @@ One step (:meth:`Simulation.step`):
 1. the integrator advances the state with ``du/dt = alpha lap(T) + sum of the
    sources`` (:meth:`Simulation.rate`; a halo exchange inside every evaluation but the
    first), then the new state's halo is exchanged;
-2. the checks (the watchdog) and the updates (removal) give their local figures, which
-   go over the ranks in one sum; a check may stop the run there, on every rank;
+2. the updates (removal: what leaves, and where its excess goes) and then the checks
+   (the watchdog, which passes over what leaves) give their local figures, which go
+   over the ranks in one sum; a check may stop the run there, on every rank;
 3. the updates act; if any changed particles, the fields they wrote that some effect
    needs in the halo are exchanged, the case's ``relabelled`` hooks run (the sheet
    re-couples the rows next to particles that changed set) and the sources refresh
@@ -59,7 +60,8 @@ class Simulation:
         self.field = field
         self.context = context
         self.effects = list(effects)
-        self.sources = [e for e in self.effects if e.kind == "source"]
+        self.sources = [e for e in self.effects if e.kind == "source"] + [
+            c for e in self.effects for c in e.companions()]
         # (source, puts energy in?, its timer's name): decided once, not in the rate
         self._sources = [(e, e.ledger == "absorbed", e.name) for e in self.sources]
         self.updates = [e for e in self.effects if isinstance(e, Update)]
@@ -69,6 +71,8 @@ class Simulation:
         self.relabelled = list(relabelled)  # called (collectively) after the labels' halo
         n = self.particles.n_owned
         self.previous = np.empty(n)
+        if context is not None:
+            context.previous = self.previous
         self.step_index = 0
         self.t = self.t_begin
         self.stopped = False  # an observer may end the run early (e.g. on a non-finite value)
@@ -111,6 +115,8 @@ class Simulation:
         if field is not self.field:  # the ghosts of self.field are current between steps
             self.halo.update(field)
         temperature, conducted = self.temperature_and_conducted(field)
+        if self.context is not None:
+            self.context.conducted = conducted
         self.operator.apply(conducted, out, self.alpha)
         t1 = time.perf_counter()
         self.timers["conduction"] += t1 - t0
@@ -152,11 +158,12 @@ class Simulation:
         """Checks and updates, with their one sum over ranks (step 2 and 3 above)."""
         if not (self.checks or self.updates):
             return
-        figures = [check.local_figures(self) for check in self.checks]
-        for update in self.updates:
+        updates = []
+        for update in self.updates:  # first: removal marks (and cascades) what leaves
             t1 = time.perf_counter()
-            figures.append(update.local_figures(self.field))
+            updates.append(update.local_figures(self.field))
             self.timers[update.name] += time.perf_counter() - t1
+        figures = [check.local_figures(self) for check in self.checks] + updates
         totals = self.comm.sum_array([x for part in figures for x in part])
         start = 0
         for check, part in zip(self.checks, figures):

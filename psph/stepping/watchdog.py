@@ -2,7 +2,8 @@
 rank, with the particle and the rates that produced the value.
 
 Its flag travels in the step's one sum (:meth:`psph.stepping.simulation.Simulation.step`), so it
-costs no collective of its own; it looks before the updates act on the bad field.
+costs no collective of its own; it looks after removal has marked what leaves in the step
+(and passed its excess on), before the updates act.
 """
 
 from __future__ import annotations
@@ -24,13 +25,15 @@ class Watchdog:
     def __init__(self, bounds, label=None):
         self.bounds = bounds  # a [watchdog] section: min_temperature, max_temperature
         self.label = label  # labels (removed particles are not checked); None: all live
+        self.leaving = None  # uint8 over the particles: this step's removal takes them (or None)
         self.bad = -1
         self.range = (-np.inf, np.inf)
 
     def local_figures(self, sim) -> list:
         n = sim.particles.n_owned
         label = self.label if self.label is not None else np.zeros(n, dtype=np.int8)
-        self.bad, hi, lo = _scan(sim.temperature(sim.field), label, n,
+        leaving = self.leaving if self.leaving is not None else np.zeros(n, dtype=np.uint8)
+        self.bad, hi, lo = _scan(sim.temperature(sim.field), label, leaving, n,
                                  self.bounds.min_temperature, self.bounds.max_temperature)
         self.range = (hi, lo)
         return [float(self.bad >= 0)]
@@ -75,9 +78,10 @@ class Watchdog:
 
 
 @njit(cache=True)
-def _scan(field, label, n, lo, hi):
+def _scan(field, label, leaving, n, lo, hi):
     """``(index of the first live owned particle whose T is not finite or out of
-    bounds, or -1; max and min T of the live owned particles)``."""
+    bounds, or -1; max and min T of the live owned particles)``; the particles that this
+    step's removal takes (``leaving``) count in the range but are not judged."""
     bad = -1
     top = -np.inf
     bottom = np.inf
@@ -85,6 +89,10 @@ def _scan(field, label, n, lo, hi):
         if label[i] == REMOVED:
             continue
         t = field[i]
+        if leaving[i] and t == t:
+            top = max(top, t)
+            bottom = min(bottom, t)
+            continue
         if not (t >= lo and t <= hi):  # also catches NaN
             if bad < 0:
                 bad = i

@@ -2,6 +2,8 @@
 run as a column of the sheet: 7 x 7 particles across (mirror walls, so the column is a
 1D problem to round-off), a fixed face or a uniform flux on top.
 
+- :func:`held_face`: a face held at ``T_w`` from ``t = 0`` over a solid at ``T_0``: the
+  erfc profile, with odd images about the held face.
 - :func:`stefan`: the one-phase Stefan (Neumann) problem: a solid at the melting point,
   its face held at ``T_w > T_m`` from ``t = 0``; the front sits at ``2 lam sqrt(alpha t)``
   with ``lam exp(lam^2) erf(lam) = St / sqrt(pi)``, ``St = c (T_w - T_m) / L_f``. The
@@ -21,7 +23,7 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.special import erf
+from scipy.special import erf, erfc
 
 from psph.cases import base
 from psph.studies.verification import config, only
@@ -31,15 +33,47 @@ ACROSS = 6  # the column is ACROSS dx wide: 7 particles, wider than the support 
 
 
 def column(dx, depth, end, *overrides):
-    """The sheet's default numerics on a column ``ACROSS dx`` wide and ``depth`` deep."""
+    """The sheet's default numerics on a column ``ACROSS dx`` wide and ``depth`` deep, with
+    PSE in every row: in a column this narrow every row is next to a wall row, and the
+    coupling of FMFS rows to PSE wall rows (their cross pairs take PSE's weights) costs
+    the rows their consistency, which would be the error measured (first order: 6.3e-3 at
+    dx = 1 um in the held face's erfc profile, against 1.2e-4 with PSE alone)."""
     width = ACROSS * dx
-    return config("laser_27k", f"domain.dx={dx!r}", f"domain.lx={width!r}",
+    return config("laser_27k", f"domain.dx={dx!r}", f"domain.lx={width!r}", "numerics.scheme=PSE",
                   f"domain.ly={width!r}", f"domain.lz={depth!r}", f"time.end={end!r}",
                   'output.dir=""', *overrides)
 
 
 def _run(cfg, comm):
     return base.run(cfg, comm, keep_fields=True)
+
+
+# --- a held face ----------------------------------------------------------------------------
+HELD = {"T_0": 300.0, "T_w": 1300.0, "depth": 80e-6, "end": 20e-6, "window": 40e-6}
+"""The face jumps to ``T_w`` at ``t = 0``; at 20 us the heat has gone ``2 sqrt(alpha t)`` =
+20.7 um deep, so the insulated bottom at 80 um is erfc(3.9) = 4e-8 of the rise away
+from the closed form within the measured ``window`` of depth."""
+
+
+def held_face(comm, dx) -> dict:
+    """A column whose top face is held at ``T_w`` (odd images about it) against
+    ``T_0 + (T_w - T_0) erfc(d / (2 sqrt(alpha t)))``: the largest error over the rise
+    within the window of depth."""
+    p = HELD
+    cfg = column(dx, p["depth"], p["end"], f"material.initial_temperature={p['T_0']!r}")
+    cfg = only(cfg, fixed_temperature=_fixed(cfg, top=p["T_w"]))
+    result = _run(cfg, comm)
+    s = result["summary"]
+    out = {"dx": dx, "residual": s["energy"]["relative_residual"]}
+    if comm.is_root:
+        f = result["fields"]
+        d = cfg.domain.lz - f["position"][:, 2]
+        a = cfg.material.diffusivity
+        exact = p["T_0"] + (p["T_w"] - p["T_0"]) * erfc(d / (2.0 * math.sqrt(a * s["t_end"])))
+        inside = d <= p["window"]
+        error = np.abs(f["temperature"][inside] - exact[inside]).max() / (p["T_w"] - p["T_0"])
+        out.update(error=float(error))
+    return comm.bcast(out)
 
 
 # --- the Stefan problem ------------------------------------------------------------------

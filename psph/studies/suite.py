@@ -31,10 +31,14 @@ def _cases():
     from psph.studies import verification as v
 
     return [
+        # the flux carried by the top face's images: 1.89e-3 and 4.59e-4 measured (order
+        # 2.04); the face particle taking the flux gave 1.3e-2 and 4.8e-3 (order 1.4)
         ("flat_plate_erfc", "surface temperature, L2 over the rise",
-         [(5e-6, 2e-2), (2.5e-6, 6e-3)], 0.8, lambda c, dx: v.flat_plate(c, dx)["l2"]),
+         [(5e-6, 5e-3), (2.5e-6, 1.2e-3)], 1.8, lambda c, dx: v.flat_plate(c, dx)["l2"]),
+        # 5.19e-2, 9.68e-3, 1.79e-3 measured (orders 2.42, 2.44); in the face particle it
+        # was 0.147, 0.069, 0.033 (order 1.1)
         ("gaussian_spot_semi_infinite", "peak temperature rise at 20 us",
-         [(5e-6, 0.2), (2.5e-6, 0.1), (1.25e-6, 0.05)], 0.8,
+         [(5e-6, 0.1), (2.5e-6, 2e-2), (1.25e-6, 4e-3)], 1.8,
          lambda c, dx: v.gaussian_spot(c, dx)["error"]),
         # the losses' sum over the box's faces: 1.4e-16 measured, a few ulps of the sum
         ("hot_box_losses", "convection + radiation power", [(5e-6, 1e-15)], None,
@@ -45,8 +49,16 @@ def _cases():
          lambda c, dx: v.hot_box_cooling(c, dx=dx)["mean_error"]),
         ("absorbed_power", "Gaussian beam on a flat face", [(5e-6, 5e-5), (2.5e-6, 1e-5)],
          None, lambda c, dx: v.absorbed_power(c, dx)["error"]),
-        ("stefan_one_phase", "front position at 20 us", [(2e-6, 5e-2), (1e-6, 2e-2),
-                                                         (0.5e-6, 3e-3)], 0.8,
+        # odd images about the held face: measured below; even images (an insulated face
+        # where the face is held) gave 3.5e-2, 1.8e-2, 9.0e-3 (first order)
+        ("held_face_erfc", "T(z) at 20 us, max over the rise",
+         [(2e-6, 1.5e-3), (1e-6, 4e-4), (0.5e-6, 1e-4)], 1.8,
+         lambda c, dx: cf.held_face(c, dx)["error"]),
+        # the front from the melted volume: 9.0e-4, 4.0e-4 and 6.5e-5 measured, all short of
+        # the exact front; the enthalpy method's layer-by-layer melting makes it oscillate
+        # with the front's place within a layer (1.6e-3 and over at 0.5 um), at first order
+        ("stefan_one_phase", "front position at 20 us", [(2e-6, 3e-3), (1e-6, 1.5e-3),
+                                                         (0.25e-6, 3e-4)], 0.8,
          lambda c, dx: cf.stefan(c, dx)["error"]),
         ("steady_ablation", "front velocity", [(2.5e-6, 5e-3), (1.25e-6, 2e-3)], None,
          lambda c, dx: cf.ablation(c, dx)["error"]),

@@ -84,10 +84,11 @@ def gaussian_spot_rise(t, power, r_b, material):
 
 
 SPOT = ("domain.lx=120e-6", "domain.ly=120e-6", "domain.lz=60e-6",
-        "effects.laser.profile=normalised")
+        "effects.laser.profile=normalised", "numerics.surface_flux=images")
 """The Gaussian-spot sheet: the seed's beam on an intact 120 x 120 x 60 um block, whose
 faces are far enough that the centre sees a semi-infinite solid (the heat reaching the
-bottom by 20 us is erfc(2.9) = 4e-5 of the surface's)."""
+bottom by 20 us is erfc(2.9) = 4e-5 of the surface's), the flux carried by the top face's
+images (:mod:`psph.numerics.face_images`)."""
 
 
 def gaussian_spot(comm, dx, t_end=20e-6, *overrides) -> dict:

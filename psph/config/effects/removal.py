@@ -12,6 +12,10 @@ CANDIDATE_RULES = ("nearest", "support")
 """Which neighbours of a molten particle become surface: its 26 lattice neighbours, or its
 whole kernel support (:mod:`psph.physics.candidates`)."""
 MODELS = ("threshold", "melt", "vaporisation")
+EXCESS_RULES = ("down", "neighbours")
+"""Where a removed particle's enthalpy above the threshold goes (melt and vaporisation):
+down its beam column, on through every particle it melts in turn (the front may move
+several layers in a step), or to its 26 live lattice neighbours in equal parts."""
 
 
 @schema("removal", order=50)
@@ -21,10 +25,12 @@ class RemovalParams:
 
     candidates: str = "nearest"  # "nearest" (26 lattice neighbours) or "support" (2h)
     model: str = "threshold"  # T >= T_m (the seed's), "melt" (fully molten), "vaporisation"
+    excess: str = "down"  # the enthalpy above the threshold: down the column, or "neighbours"
 
     def __post_init__(self):
         require.choice("effects.removal", "candidates", self.candidates, CANDIDATE_RULES)
         require.choice("effects.removal", "model", self.model, MODELS)
+        require.choice("effects.removal", "excess", self.excess, EXCESS_RULES)
 
     def check_scene(self, config) -> None:
         if self.model == "threshold":

@@ -88,6 +88,9 @@ class Context:
     changed: np.ndarray
     rebuild_rows: Callable
     state_change: Any = None  # the scene's StateChange effect (built first), or None
+    face_spread: Any = None  # psph.numerics.face_images.FaceSpread of the top face, or None
+    previous: Any = None  # the state of the owned particles at the start of the step
+    conducted: Any = None  # the field conduction acts on, in the current rate evaluation
 
     @property
     def n_owned(self) -> int:
@@ -121,6 +124,11 @@ class Effect:
     def output_fields(self) -> dict:
         """Per-particle fields over the owned particles to add to the run's output."""
         return {}
+
+    def companions(self) -> list:
+        """Sources that come with this effect (built by it, not named by a scene): the
+        step adds them to its sources."""
+        return []
 
     def initialise(self, field) -> float:
         """Act on the initial state ``field`` (owned particles) before the first step;

@@ -8,6 +8,14 @@ that many lattice layers at each named face; with a ``profile`` of ``(z, T)`` po
 they take ``T(z)`` from it instead of the face's constant (a band of the exact solution
 beyond the face, as the Gaussian pulse's fixed layer: the mirror walls then never see
 the held face, whose even images would be an insulated face instead).
+
+A single held layer on a mirrored box face (``top`` or ``bottom``, no profile) is a true
+held face: the rows under it see odd images, ``T_j' = 2 T_w - T_j`` about the face
+(``physics-next.md`` section 6), not the even ones the mirror gives. Their difference is
+the term ``2 sum_j' w_ij' (phi_w - phi_j)`` of each row (``w_ij'`` its scheme's weight of
+the image of ``j``, :func:`psph.numerics.face_images.explicit_images`; ``phi`` the conducted
+field), added in every rate evaluation by :class:`HeldFaceImages`, whose power is a flux
+through the face and goes into the ledger (absorbed, with its sign).
 """
 
 from __future__ import annotations
@@ -17,7 +25,29 @@ import math
 import numpy as np
 
 from psph.config.effects.fixed_temperature import FixedTemperatureParams
-from psph.physics.effects.base import Update, register
+from psph.physics.effects.base import Source, Update, register
+
+
+class HeldFaceImages(Source):
+    """The odd images of held box faces, over the even ones the operator folds in (a
+    companion of :class:`FixedTemperature`, not a scene's effect)."""
+
+    name = "held_faces"
+    ledger = "absorbed"
+
+    def __init__(self, context, rows, columns, weights, conducted_face):
+        super().__init__(None, context)
+        self.rows, self.columns = rows, columns
+        self.weights = 2.0 * context.material.diffusivity * weights  # du/dt per unit phi
+        self.face = conducted_face  # phi_w of each entry
+        self.n = context.n_owned
+
+    def add_rate(self, temperature, t, out) -> float:
+        phi = self.context.conducted
+        term = self.weights * (self.face - phi[self.columns])
+        rate = np.bincount(self.rows, weights=term, minlength=self.n)
+        out += rate
+        return float(np.dot(rate, self.context.heat_capacity))
 
 
 @register
@@ -35,11 +65,14 @@ class FixedTemperature(Update):
         rows, targets = [], []
         k = params.layers
         z = ctx.particles.positions[:n, 2]
-        faces = ((ctx.ijk[:n, 2] >= nz - k, params.top), (ctx.ijk[:n, 2] < k, params.bottom))
+        faces = ((ctx.ijk[:n, 2] >= nz - k, params.top, 1),
+                 (ctx.ijk[:n, 2] < k, params.bottom, -1))
         if params.surface:
-            faces = ((ctx.workpiece.held(ctx.ijk[:n], k), params.surface),)
-        for held, temperature in faces:
+            faces = ((ctx.workpiece.held(ctx.ijk[:n], k), params.surface, 0),)
+        sides = []
+        for held, temperature, side in faces:
             if temperature:
+                sides.append((side, temperature))
                 chosen = np.flatnonzero(held)
                 if params.profile:
                     zs, ts = np.array(params.profile).T
@@ -51,6 +84,43 @@ class FixedTemperature(Update):
                 targets.append(np.array([sc.state_at(x) for x in t]) if sc is not None else t)
         self.rows = np.concatenate(rows)
         self.target = np.concatenate(targets)
+        self.images = self._odd_images(sides)
+
+    def companions(self) -> list:
+        return [self.images] if self.images is not None else []
+
+    def _odd_images(self, sides):
+        """:class:`HeldFaceImages` of the single held layers on mirrored box faces."""
+        from psph.numerics.face_images import explicit_images
+
+        ctx = self.context
+        p = self.params
+        op = ctx.operator
+        if op.mirror is None or p.profile or p.surface or p.layers != 1:
+            return None
+        n = ctx.n_owned
+        held = np.zeros(n, dtype=np.bool_)
+        held[self.rows] = True
+        parts = []
+        sc = ctx.state_change
+        for side, temperature in sides:
+            i, j, w, _, _ = explicit_images(ctx.particles.positions, ctx.particles.volume, n,
+                                            op, *op.mirror, axis=2, side=side)
+            keep = ~held[i]
+            phi = self._conducted(sc.state_at(temperature) if sc is not None else temperature)
+            parts.append((i[keep], j[keep], w[keep], np.full(int(keep.sum()), phi)))
+        if not parts:
+            return None
+        i, j, w, phi = (np.concatenate(x) for x in zip(*parts))
+        return HeldFaceImages(ctx, i, j, w, phi)
+
+    def _conducted(self, state) -> float:
+        """The conducted field at the state ``state``."""
+        sc = self.context.state_change
+        if sc is None:
+            return float(state)
+        _, phi = sc.temperature_and_conducted(np.array([state], dtype=np.float64), np.empty(1))
+        return float(phi[0])
 
     def _energy(self, field) -> tuple[float, float]:
         delta = self.context.heat_capacity[self.rows] * (self.target - field[self.rows])

@@ -82,7 +82,8 @@ class Laser(Source):
         # a part's boundary takes its normals from the mesh until removal reaches it
         self.geometric = ctx.workpiece.normals(gid)
         self.touched = np.zeros(n, dtype=np.bool_)
-        self.index = np.zeros(0, dtype=np.int64)
+        self.index = np.zeros(0, dtype=np.int64)  # the absorbers
+        self.targets = np.zeros(0, dtype=np.int64)  # where their power goes (self.rate)
         self.rate = np.zeros(0)
         self.power = 0.0
         self.normal_z = np.zeros(0)
@@ -168,8 +169,29 @@ class Laser(Source):
         power = factor * self.column_intensity[rows] * self.column_area[rows]
         self.index = rows
         self.normal_z = nz
-        self.rate = power / ctx.heat_capacity[rows]
-        self.power = float(np.sum(power))
+        self.targets, deposit = self._deposit(rows, power)
+        self.rate = deposit / ctx.heat_capacity[self.targets]
+        self.power = float(np.sum(deposit))
+
+    def _deposit(self, rows, power):
+        """``(targets, W)``: where the absorbers' ``power`` goes. Into the absorbers, or,
+        with the top face's flux images (``context.face_spread``), an intact face
+        particle's power over the rows under it (collective then: the shares of a face
+        particle on the next rank are this rank's rows')."""
+        ctx = self.context
+        spread = ctx.face_spread
+        if spread is None:
+            return rows, power
+        n = ctx.n_owned
+        alive = ctx.label != labels.REMOVED
+        spreads = spread.intact(alive)[rows]
+        local = np.zeros(ctx.particles.n_local)
+        local[rows[spreads]] = power[spreads]
+        ctx.halo.update(local)
+        total = spread.deposit(local, n)
+        total[rows[~spreads]] += power[~spreads]
+        targets = np.flatnonzero(total != 0.0)
+        return targets, total[targets]
 
     def normals(self, rows, changed=None) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row
@@ -197,5 +219,5 @@ class Laser(Source):
     def add_rate(self, temperature, t, out) -> float:
         if not self.on(t):
             return 0.0
-        out[self.index] += self.rate
+        out[self.targets] += self.rate
         return self.power

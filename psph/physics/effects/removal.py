@@ -5,9 +5,15 @@ Three models, named by ``effects.removal.model`` (``docs/physics-models.md``):
 energy with it; ``"melt"`` removes it once fully molten (``u >= u(T_l)`` with all of
 ``L_f``) and ``"vaporisation"`` once it has taken all of ``L_v`` at the boiling point;
 these two need ``[effects.enthalpy]``, and a removed particle takes exactly the
-threshold's enthalpy: what it received above it within the step goes to its live
-nearest neighbours, the newly exposed surface (across ranks through the halo), so no
-flux is lost. The threshold model is described below.
+threshold's enthalpy: what it received above it within the step goes on, so no flux is
+lost. With ``excess = "down"`` (the default) it goes down the particle's beam column, the
+direction the front moves: to the live particle below, which melts in turn if that
+takes it past the threshold and passes its own excess on, so a fast front moves as
+many layers in a step as its energy melts (a column lies on one rank, so the cascade
+is local; its molten flags then go through the halo). A particle at the bottom of its
+column keeps its excess and takes it out. With ``"neighbours"`` the excess goes to the
+particle's live nearest neighbours in equal parts (across ranks through the halo), one
+layer a step. The threshold model is described below.
 
 After every step: particles with ``T >= T_m`` melt and are deleted; their neighbours
 become surface particles (seed section 3.2). Under MPI every rank marks its ghosts
@@ -46,6 +52,10 @@ class Removal(Update):
         ctx = context
         self.threshold = removal_state(params.model, ctx.material, ctx.state_change)
         self.pass_on = params.model != "threshold"  # the seed's takes all its energy
+        self.down = self.pass_on and params.excess == "down"
+        self.below = _below(ctx.ijk, ctx.n_owned) if self.down else None
+        self.deepest = 0  # the most layers one column lost in one step (the cascade's reach)
+        self.early = np.zeros(ctx.n_owned)  # how long before the step's end each went (down)
         self.excess = np.zeros(ctx.particles.n_local) if self.pass_on else None
         n, n_local = ctx.n_owned, ctx.particles.n_local
         self.molten = np.zeros(n_local, dtype=np.uint8)
@@ -71,10 +81,16 @@ class Removal(Update):
         ctx = self.context
         material = ctx.material
         self.gone = _mark_molten(field, ctx.label, self.threshold, ctx.n_owned, self.molten)
+        if self.down and self.gone.size:  # the excess down the columns, melting as it goes
+            top_first = self.gone[np.argsort(-ctx.ijk[self.gone, 2], kind="stable")]
+            self.gone, layers = _pass_down(top_first, self.below, ctx.label, self.molten, field,
+                                           ctx.previous, ctx.heat_capacity, self.threshold,
+                                           ctx.dt, self.early)
+            self.deepest = max(self.deepest, layers)
         gone = self.gone
         energy = float(np.dot(ctx.heat_capacity[gone],
                               field[gone] - material.initial_temperature))
-        if self.pass_on and gone.size:  # the enthalpy above the threshold stays behind
+        if self.pass_on and not self.down and gone.size:  # the excess stays behind
             op = ctx.operator
             energy -= _share_excess(gone, *op.columns(), ctx.ijk, ctx.label,
                                     self.molten, field, ctx.heat_capacity, self.threshold,
@@ -94,6 +110,8 @@ class Removal(Update):
         gone = self.gone
         ctx.ledger.removed += float(energy)
         op = ctx.operator
+        if self.down:  # the owners' cascades, which the other ranks could not see
+            ctx.halo.update(molten)
         ghosts = np.flatnonzero(molten[n:])
         check = op.rows_listing(gone, ghosts)  # the rows that may see a molten particle
         affected = self._affected  # all False between calls
@@ -101,16 +119,17 @@ class Removal(Update):
         hit = check[affected[check]]
         affected[hit] = False
         label[gone] = labels.REMOVED
-        self.removed_time[gone] = t
+        self.removed_time[gone] = t - self.early[gone] if self.down else t
         self.alive[gone] = False
         self.alive[n + ghosts] = False
         rows = np.union1d(hit, gone)
         ctx.changed[rows] = True  # for the sources' refresh
         ctx.rebuild_rows(rows, self.alive, cut=hit)
         if self.pass_on:  # the excess to the live neighbours, across ranks (collective)
-            ctx.halo.accumulate(self.excess)
-            field[:n] += self.excess[:n] / ctx.heat_capacity
-            self.excess[:] = 0.0
+            if not self.down:
+                ctx.halo.accumulate(self.excess)
+                field[:n] += self.excess[:n] / ctx.heat_capacity
+                self.excess[:] = 0.0
             ctx.halo.update(field)
         return int(count)
 
@@ -156,6 +175,85 @@ def _share_excess(gone, ptr, end, col, ijk, label, molten, field, heat_capacity,
                 share[j] += part
         placed += excess
     return placed
+
+
+def _below(ijk, n_owned) -> np.ndarray:
+    """The owned particle under each owned particle in its lattice column (-1: none)."""
+    ijk = np.asarray(ijk[:n_owned], dtype=np.int64)
+    below = np.full(n_owned, -1, dtype=np.int64)
+    if n_owned == 0:
+        return below
+    first = ijk.min(axis=0)
+    shape = ijk.max(axis=0) - first + 1
+    rel = ijk - first
+    key = rel[:, 0] + shape[0] * (rel[:, 1] + shape[1] * rel[:, 2])
+    grid = np.full(int(np.prod(shape)), -1, dtype=np.int64)
+    grid[key] = np.arange(n_owned)
+    has = rel[:, 2] > 0
+    below[has] = grid[key[has] - shape[0] * shape[1]]
+    return below
+
+
+@njit(cache=True)
+def _pass_down(gone, below, label, molten, field, previous, heat_capacity, threshold, dt,
+               early):
+    """(``gone`` ordered top first.) Pass each removed particle's state above
+    ``threshold`` to the live particle below it (in J, so energy is exact), leaving it at
+    the threshold; a particle that this takes past the threshold is marked molten and
+    passes its own excess on. Returns the owned molten particles (the cascade's added)
+    and the most layers one column lost.
+
+    ``early[g]`` gets how long before the step's end ``g`` went (within ``[0, dt]``): the
+    energy it passed on arrived at the rate its column's top took heat in the step
+    (``C (u - u_start) / dt``), so it went that long before the end; the front's times
+    then do not jump by whole steps."""
+    n = below.shape[0]
+    work = np.empty(2 * n + 1, dtype=np.int64)
+    count = gone.shape[0]
+    work[:count] = gone  # the top of each column first
+    done = np.zeros(n, dtype=np.bool_)
+    depth = np.zeros(n, dtype=np.int64)  # layers melted above, within this step
+    power = np.zeros(n)  # the rate (W) at which the column's top took heat in the step
+    for m in range(count):
+        g = gone[m]
+        power[g] = heat_capacity[g] * (field[g] - previous[g]) / dt
+    layers = 1
+    m = 0
+    while m < count:
+        g = work[m]
+        m += 1
+        done[g] = True
+        excess = heat_capacity[g] * (field[g] - threshold)
+        early[g] = min(dt, max(0.0, excess / power[g])) if power[g] > 0.0 else 0.0
+        b = below[g]
+        if excess <= 0.0 or b < 0 or label[b] == REMOVED:
+            continue  # a particle at the bottom of its column takes its excess out
+        field[b] += excess / heat_capacity[b]
+        field[g] = threshold
+        if field[b] < threshold:
+            continue
+        depth[b] = max(depth[b], depth[g] + 1)
+        layers = max(layers, depth[b] + 1)
+        power[b] = max(power[b], power[g])
+        if molten[b] == 0 or done[b]:  # newly molten, or done already: (again) in line
+            molten[b] = 1
+            done[b] = False
+            if count == work.shape[0]:
+                grown = np.empty(2 * work.shape[0], dtype=np.int64)
+                grown[:count] = work[:count]
+                work = grown
+            work[count] = b
+            count += 1
+    out = np.empty(count, dtype=np.int64)
+    k = 0
+    seen = np.zeros(n, dtype=np.bool_)
+    for q in range(count):
+        g = work[q]
+        if not seen[g]:
+            seen[g] = True
+            out[k] = g
+            k += 1
+    return np.sort(out[:k]), layers
 
 
 @njit(cache=True)

@@ -89,9 +89,28 @@ def couplings(results, rec) -> dict[str, str]:
             "average_grows": "+" + sci(grows)}
 
 
+def face_images(results) -> dict[str, str]:
+    """The flat plate's and the Gaussian spot's errors and orders from ``verify.json``, with
+    the top face's flux images."""
+    import json
+
+    from psph.studies.convergence import observed_order
+
+    rows = json.loads((results / "verify.json").read_text())
+    out = {}
+    for case, key in (("flat_plate_erfc", "fi_fp"), ("gaussian_spot_semi_infinite", "fi_spot")):
+        mine = [r for r in rows if r["case"] == case]
+        orders = [observed_order([a["dx"], b["dx"]], [a["error"], b["error"]], limit=0)
+                  for a, b in zip(mine, mine[1:])]
+        out[key] = ", ".join(sci(r["error"]) for r in mine)
+        out[key + "_order"] = span_of(orders, ".2f")
+    return out
+
+
 def prose(results=RESULTS) -> dict[str, str]:
     rec = stability.record(results)
     thetas = [r["theta"] for r in rec["symbols"] if r["theta"] > 0]
     return (bsh_moments(rec) | hard_depths(results) | couplings(results, rec)
+            | face_images(results)
             | {"theta_range": span_of(thetas, ".3f"),
                "rkc_interval": stability.rkc(rec)["rkc_interval"]})

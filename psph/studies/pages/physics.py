@@ -131,7 +131,13 @@ def verify_section():
                 "`theta(0) = 2 sum (-1)^(n+1) exp(-n^2 pi^2 Fo)` at its centre (a node). "
                 "It has no mirror planes: its walls are one-sided, and its rows cut by the "
                 "surface use the surface scheme. The held layer lies about dx/2 inside R, "
-                f"so first order is expected; it converges faster ({orders}).", ""]
+                f"so first order is expected; it converges faster ({orders}), and that order "
+                "comes from errors of opposite sign, so it proves less than it seems "
+                "(holding the surface at R itself is still to be done).", "",
+                "The column cases (`held_face_erfc`, `stefan_one_phase`, `steady_ablation`, "
+                "`conductivity_slab_kT`; `psph/studies/closed_forms.py`) run PSE in every row: "
+                "in a column seven particles wide every row is next to a wall row, and the "
+                "coupling of FMFS rows to PSE wall rows would be the error measured.", ""]
     return out
 
 
@@ -315,12 +321,26 @@ resolve in time), and the Kirchhoff form keeps the one assembled operator.
 - `vaporisation`: it leaves at `u >= u(T_v) + L_v / c_ref`.
 
 For `melt` and `vaporisation` a removed particle carries exactly the threshold's
-enthalpy `rho c_ref V (u_remove - T_0)` into the ledger; what it received above it
-within the step goes in equal parts to its live nearest neighbours, the newly exposed
-surface, across ranks (`Halo.accumulate`), so no flux is lost.
+enthalpy `rho c_ref V (u_remove - T_0)` into the ledger, and what it received above it
+within the step goes on (`excess`), so no flux is lost. With `excess = "down"` (the
+default) it goes to the live particle below it in its beam column, the direction the
+front moves; if that takes the particle past the threshold it goes too and passes its own
+excess on, so a fast front moves as many layers in a step as its energy melts, and each
+particle's removal time is placed within the step where its energy arrived (at the rate
+its column's top took heat in). A column lies on one rank, so the cascade is local; its
+molten flags go through the halo. With `"neighbours"` the excess goes in equal parts to
+the live nearest neighbours, the newly exposed surface, across ranks (`Halo.accumulate`),
+one layer a step. The drilling scene at 5000 W (`studies/hard_cases.py`,
+`docs/results/hard_cases.json`) breaks through within the same step's fraction at chi
+0.25 and 0.125.
 
 **Faces held at a temperature** (`[effects.fixed_temperature]`): the Dirichlet condition of
-the verification cases, with its energy in the ledger.
+the verification cases, with its energy in the ledger. A single held layer on a face of
+the mirrored box is a true held face: the rows under it see odd images about it,
+`T_j' = 2 T_w - T_j`, instead of the mirror's even ones (which would make it an
+insulated face held in one layer); their difference, `2 sum_j' w_ij' (theta_w -
+theta_j)` a row, is added in every rate evaluation and booked as a flux through the face
+(`held_face_erfc` and `stefan_one_phase` below).
 
 The energy ledger closes to round-off with every model (`tests/test_physics.py`).
 """
