@@ -108,3 +108,16 @@ def test_odd_images_make_a_held_face_exact_for_a_linear_profile(scheme, side):
     assert np.abs(lap[near]).max() < 1e-10
     # the even images alone see an insulated face: 0.042 (FMFS) to 0.065 (PSE) measured
     assert np.abs(even[near]).max() > 0.02
+
+
+@pytest.mark.parametrize("scheme,kernel", [("CSPM", "cubic_spline"), ("FMFS", "wendland_quintic")])
+def test_odd_images_at_a_held_face_grow_no_mode(scheme, kernel):
+    """Every eigenvalue of the free rows' operator with the held face's odd images has a
+    negative real part (the held face is a Dirichlet boundary): -1.75e-2 and -6.7e-3 of
+    the spectral radius measured at h = 1.5 dx (the hardest and the shipped interior
+    scheme; studies/held_spectra.py runs all 24), as with even images."""
+    from psph.studies.spectra import held_operators, rightmost_dense
+
+    even, odd = held_operators(scheme, kernel, 1.5)
+    assert rightmost_dense(odd) < -1e-3
+    assert rightmost_dense(even) < -1e-3

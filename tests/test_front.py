@@ -60,3 +60,31 @@ def test_the_bottom_of_a_column_keeps_its_excess_and_a_removed_particle_stops_it
     gone, _ = _pass_down(np.array([2]), below, label, np.array([0, 0, 1], dtype=np.uint8),
                          field, np.zeros(n), np.ones(n), threshold, 1.0, np.zeros(n))
     assert list(gone) == [2] and field[2] == 100.0
+
+
+@pytest.mark.parametrize("where", ["top", "bottom", "side"])
+def test_a_particle_past_its_removal_enthalpy_is_removed_on_any_face(where):
+    """Far past the threshold (a step of a 5000 W pulse leaves 1e5 K of state), on the top,
+    the bottom or a side face: removed in that step, its excess down the column or out
+    with it, the ledger closed to round-off, and no watchdog stop."""
+    from psph.geometry import labels
+    from psph.parallel import world
+    from psph.studies.verification import config, only, simulation
+
+    latent = ("material.solidus_temperature=1658", "material.liquidus_temperature=1723",
+              "material.latent_heat_fusion=2.7e5", "effects.enthalpy.latent_heat=true")
+    cfg = config("drilling", "domain.lx=40e-6", "domain.ly=40e-6", "domain.lz=40e-6",
+                 *latent, "effects.removal.model=melt")
+    cfg = only(cfg, enthalpy=True, removal=True)
+    case, sim = simulation(cfg, world().split(world().rank))
+    removal = sim.effect("removal")
+    ijk = {"top": [4, 4, 8], "bottom": [4, 4, 0], "side": [0, 4, 4]}[where]
+    i = int(np.flatnonzero((case.ijk == ijk).all(axis=1))[0])
+    before = float(sim.field[i])
+    sim.field[i] = removal.threshold + 1e5
+    row = sim.step()
+    assert case.label[i] == labels.REMOVED and row["n_removed"] >= 1
+    # the energy put in by hand is the ledger's whole residual, to round-off (measured
+    # 1e-15 relative): every joule of it is stored, or removed with what left
+    injected = case.heat_capacity[i] * (removal.threshold + 1e5 - before)
+    assert abs(row["residual"]) == pytest.approx(injected, rel=1e-12)

@@ -95,6 +95,29 @@ def test_removal_models_with_the_beam_on_a_rank_cut_match_one_rank(comm, model):
     assert report["max_relative_temperature_difference"] <= 1e-12
 
 
+@pytest.mark.parametrize("excess", ["down", "neighbours"])
+def test_flux_images_and_the_front_on_a_rank_cut_match_one_rank(comm, excess):
+    """The top face's flux shares reach rows on the other rank, and the front's cascade
+    flags go through the halo: the same run as on one rank."""
+    import psph
+    from psph.studies.compare import beam_on_cut, compare_with_one_rank
+
+    config = psph.load("laser_27k", [
+        "material.solidus_temperature=1658", "material.liquidus_temperature=1723",
+        "material.latent_heat_fusion=2.7e5", "effects.enthalpy.latent_heat=true",
+        "effects.removal.model=melt", "numerics.surface_flux=images",
+        f"effects.removal.excess={excess}", "effects.laser.power=400", "time.end=40e-6",
+        "effects.laser.end=40e-6"]).config
+    report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
+    assert report["removed"] > 30
+    assert report["same_gid"] and report["same_labels"]
+    # the cascade places a removal within its step from the fields: round-off of the step
+    assert report["max_removal_time_difference"] <= 1e-12 * config.time.end
+    assert report["same_label_counts_every_step"]
+    # the shares are summed in another order across the cut: round-off only
+    assert report["max_relative_temperature_difference"] <= 1e-12
+
+
 @pytest.mark.parametrize("scheme, axis", [("RKPM", 0), ("CSPM", 1)])
 def test_averaged_conductances_across_the_cut_match_one_rank(comm, scheme, axis):
     """The pairs with a ghost take their mean conductance from the ghost's owner, also

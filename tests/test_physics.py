@@ -104,6 +104,29 @@ def test_a_vaporised_particle_leaves_its_threshold_enthalpy_and_passes_on_the_re
     assert after + hc[centre] * removal.threshold == pytest.approx(before, rel=1e-13)
 
 
+def test_the_radiation_stiffness_enters_the_stable_step():
+    """Radiation falls by ``4 eps sigma T^3 A / (rho c V)`` per kelvin: the stable step adds
+    it (over alpha) to the operator's bound, at the hottest a run keeps (here T_m, no
+    removal) and the most area per volume (a box corner, 6 / dx). On a coarse sheet
+    (dx = 1 mm) it lowers the stable chi by 4.1%, to round-off of the formula."""
+    from psph.physics.effects.losses import Radiation
+
+    coarse = ("domain.dx=1e-3", "domain.lx=6e-3", "domain.ly=6e-3", "domain.lz=6e-3",
+              "time.end=1.0", "effects.laser.end=1.0")
+    cfg = config("laser_27k", *coarse)
+    plain = simulation(only(cfg, laser=True), SELF)[1].stability
+    hot = simulation(only(cfg, laser=True, radiation=True), SELF)[1].stability
+    m, r = cfg.material, cfg.effects.radiation
+    lam = 4 * r.emissivity * r.stefan_boltzmann * m.melting_temperature**3 * 6.0 / (
+        m.density * m.heat_capacity * 1e-3)
+    assert Radiation.stiffness(r, cfg) == pytest.approx(lam, rel=1e-14)
+    shift = lam / m.diffusivity
+    assert hot["source_shift"] == pytest.approx(shift, rel=1e-14)
+    ratio = plain["spectral_bound"] / (plain["spectral_bound"] + shift)
+    assert hot["chi_stable"] == pytest.approx(plain["chi_stable"] * ratio, rel=1e-12)
+    assert 0.9 < ratio < 0.99
+
+
 # --- python -m psph verify --------------------------------------------------------------
 def test_verify_quick_passes_and_writes_its_rows(tmp_path):
     rows = verify.run(SELF, quick=True)

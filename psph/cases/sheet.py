@@ -34,6 +34,7 @@ from psph.numerics.coupling import (INTERIOR_SET, NO_ROW, SURFACE_SET, average, 
                                     own_is_pair, row_sets)
 from psph.stepping.diagnostics import EnergyLedger, TimeSeries
 from psph.physics.effects.base import Context, build as build_effects, registry as effect_registry
+from psph.physics.effects.losses import hottest
 from psph.errors import OutputError, WatchdogError
 from psph.io import disk, results
 from psph.log import logger
@@ -64,13 +65,16 @@ class SheetCase(Case):
             alpha=cfg.material.diffusivity, t_begin=0.0, t_end=cfg.time.end, rows=self._rows,
             what=(f"this operator ({num.scheme}/{num.surface_scheme}, {num.kernel}, "
                   f"h = {num.h_over_dx} dx)"),
-            volumes=num.volumes, surface_scheme=num.surface_scheme,
+            volumes="full" if num.volumes == "own" else num.volumes,
+            surface_scheme=num.surface_scheme,
             mirror=(lattice.lo, lattice.hi) if num.walls == "mirror" else None,
             cloud="lattice",
             one_sided_scheme=num.surface_scheme if num.walls == "one_sided" else None,
             diffusivity_ratio=max([1.0] + [effect_registry()[name].diffusivity_ratio(p, cfg)
                                            for name, p in cfg.effects.named().items()]),
             keep=self.workpiece.mask,
+            source_stiffness=sum(effect_registry()[name].stiffness(p, cfg)
+                                 for name, p in cfg.effects.named().items()),
         )
 
     def _rows(self, particles) -> Rows:
@@ -78,6 +82,8 @@ class SheetCase(Case):
         num = self.config.numerics
         self.lattice = lattice = self.workpiece.lattice
         n = particles.n_owned
+        if num.volumes == "own":  # a part's boundary cells: the part of them inside it
+            particles.volume[:] = self.workpiece.own_volumes()[particles.gid]
         self.ijk = np.ascontiguousarray(lattice.indices(particles.gid).astype(np.int32))
         self.label = self.workpiece.labels(self.ijk)
         radius = SUPPORT_FACTOR * num.h_over_dx * lattice.dx
@@ -345,6 +351,9 @@ class SheetCase(Case):
         return (f"valid sheet scene; {particles} particles, {sim.steps} steps of "
                 f"{sim.dt:.4g} s, chi {st['chi']} (stable up to {st['chi_stable']:.4g}), "
                 f"effects: {', '.join(e.name for e in sim.effects) or 'none'}"
+                + (f"; the losses' stiffness at {hottest(self.config):.5g} K lowers the stable "
+                   f"chi by {100 * st['source_shift'] / st['spectral_bound']:.2g} %"
+                   if st.get("source_shift") else "")
                 + "".join(f"; {line}" for line in sheet_report.beam_line(self.beam)))
 
     def report(self, result: dict, scene_name: str) -> str:

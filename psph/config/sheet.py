@@ -72,6 +72,7 @@ class SheetNumerics(Numerics):
 
     surface_scheme: str = "PSE"  # wall and laser-surface rows (the seed's choice)
     volumes: str = "cell"  # "cell": face particles carry the part of their cell in the box
+    # ("own": a part's boundary particles carry the part of their cell inside it)
     walls: str = "mirror"  # box faces reflect (mirror images); "one_sided": they do not
     truncated_rows: str = "surface_scheme"  # rows that lose a neighbour to removal: or "scheme"
     template: bool = True  # bulk rows share one template row's weights (a faster product)
@@ -84,7 +85,7 @@ class SheetNumerics(Numerics):
         s = "numerics"
         object.__setattr__(self, "surface_scheme", str(self.surface_scheme).upper())
         require.choice(s, "surface_scheme", self.surface_scheme, SCHEMES)
-        require.choice(s, "volumes", self.volumes, VOLUMES)
+        require.choice(s, "volumes", self.volumes, VOLUMES + ("own",))
         require.choice(s, "walls", self.walls, WALLS)
         require.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
         require.choice(s, "surface_flux", self.surface_flux, SURFACE_FLUXES)
@@ -135,6 +136,9 @@ class Sheet:
     def __post_init__(self):
         if self.domain.is_solid:
             solid_keys.check_numerics(self.domain, self.numerics)
+        elif self.numerics.volumes == "own":
+            raise ValueError("numerics.volumes = 'own' is for a part (domain.parts): the box "
+                             "has 'cell' volumes (or 'full')")
         for name, params in self.effects.named().items():
             check = getattr(params, "check_scene", None)
             if check is not None:

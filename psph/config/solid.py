@@ -81,9 +81,13 @@ def check_numerics(domain, numerics) -> None:
     if numerics.walls != "one_sided":
         raise ValueError(f"a part ({what}) has no mirror planes: set numerics.walls = "
                          f"'one_sided' (got {numerics.walls!r})")
-    if numerics.volumes != "full":
+    if numerics.volumes not in ("full", "own"):
         raise ValueError(f"a part ({what}) has no box cells: set numerics.volumes = 'full' "
-                         f"(got {numerics.volumes!r})")
+                         f"or 'own' (got {numerics.volumes!r})")
+    if numerics.volumes == "own" and domain.mesh:
+        raise ValueError(f"numerics.volumes = 'own' (the part's volume in each boundary cell) "
+                         f"needs a part made of primitives (domain.parts), not a mesh "
+                         f"({domain.mesh!r}); use volumes = 'full'")
     from psph.geometry.surface import first_full_support
     from psph.numerics.kernels import SUPPORT_FACTOR
     from psph.numerics.lattice import lattice_offsets

@@ -91,6 +91,7 @@ class Part:
         self.part = solid
         self.mask = solid.mask(lattice)
         self._surface = None
+        self._volumes = None
 
     def _index(self, ijk) -> np.ndarray:
         nx, ny, _ = self.counts
@@ -156,7 +157,31 @@ class Part:
         return self._sampled()[3]
 
     def column_area(self, gid) -> np.ndarray:
-        return np.full(np.asarray(gid).shape[0], self.lattice.dx**2)
+        """The area of the part's shadow in each particle's beam column
+        (:func:`psph.geometry.cover.column_cover`) for a part made of primitives; ``dx^2``
+        for a mesh."""
+        gid = np.asarray(gid, dtype=np.int64)
+        if not self.part.parts:
+            return np.full(gid.shape[0], self.lattice.dx**2)
+        nx, ny, _ = self.counts
+        return self._cover[gid % (nx * ny)]
+
+    @functools.cached_property
+    def _cover(self) -> np.ndarray:
+        from psph.geometry.cover import column_cover
+
+        return column_cover(self.part, self.lattice, self.column_tops >= 0)
+
+    def own_volumes(self) -> np.ndarray:
+        """The part's volume in each node's cell (gid order; ``numerics.volumes = "own"``,
+        a part made of primitives): :func:`psph.geometry.cover.cell_volumes`."""
+        from psph.geometry.cover import cell_volumes
+
+        if self._volumes is None:
+            nx, ny, nz = self.counts
+            boundary = depth_layers(self.mask, nx, ny, nz, 1) == 1
+            self._volumes = cell_volumes(self.part, self.lattice, self.mask, boundary)
+        return self._volumes
 
     def normals(self, gid):
         k, found = self._lookup(gid)

@@ -101,7 +101,8 @@ def choose_chi(chi: float, st: dict, accept_unstable: bool, auto_chi: bool, what
                  f"Gershgorin {st['gershgorin_bound']:.4g})")
 
 
-def stable_chi(op, halo, comm, gid, settings, dx: float, what: str, keys: str = ""):
+def stable_chi(op, halo, comm, gid, settings, dx: float, what: str, keys: str = "",
+               shift: float = 0.0):
     """The stability record of ``op`` for the integrator of ``settings`` at its ``chi``
     (collective; the same on every rank): :func:`spectral_bounds`, :func:`chi_limits`,
     ``stages`` (RKC: ``rkc_stages``, or the fewest stable at ``chi``; else None), ``chi``
@@ -110,9 +111,18 @@ def stable_chi(op, halo, comm, gid, settings, dx: float, what: str, keys: str = 
     ``settings`` has the attributes ``integrator``, ``chi``, ``rkc_stages``,
     ``stability_estimate``, ``accept_unstable`` and ``auto_chi`` (a scene's numerics).
     Returns ``(record, problem)``; ``problem`` is None or the message to refuse the run
-    with, naming the keys with the prefix ``keys`` (e.g. ``"numerics."``)."""
+    with, naming the keys with the prefix ``keys`` (e.g. ``"numerics."``).
+
+    ``shift`` (1/m^2, >= 0): the sources' stiffness over the diffusivity, ``lambda_s /
+    alpha``; a source whose rate falls by ``lambda_s`` per kelvin (radiation:
+    ``4 eps sigma T^3 A / (rho c V)``) adds it to every eigenvalue's size at most, so it is
+    added to both bounds (recorded as ``source_shift``)."""
     integrator, chi = settings.integrator, settings.chi
     st = spectral_bounds(op, halo, comm, gid, power=settings.stability_estimate == "power")
+    if shift > 0.0:
+        st = {**st, "gershgorin_bound": st["gershgorin_bound"] + shift,
+              "spectral_bound": st["spectral_bound"] + shift}
+    st["source_shift"] = float(shift)
     stages = None
     if integrator == "rkc":  # as many stages as chi needs, or the ones asked for
         need = chi * st["spectral_bound"] * dx * dx  # dt alpha |lambda|_max

@@ -76,6 +76,7 @@ class Plan:
     dx_key: str = "domain.dx"  # the key of the lattice spacing, for messages
     diffusivity_ratio: float = 1.0  # the largest effective diffusivity over alpha (k(T), c(T))
     keep: object = None  # bool per lattice node (gid order): the nodes inside a part (None: all)
+    source_stiffness: float = 0.0  # 1/s: the largest drop of the sources' rate per kelvin
 
 
 @dataclass
@@ -180,8 +181,10 @@ def build(plan: Plan, comm) -> Discretisation:
     """Set up ``plan`` on ``comm`` (collective; raises the same error on every rank)."""
     num = plan.numerics
     particles, halo, operator, marks = discretise(plan, comm)
+    shift = plan.source_stiffness / (plan.alpha * plan.diffusivity_ratio)
     stability, problem = spectrum.stable_chi(operator, halo, comm, particles.gid, num,
-                                             plan.lattice.dx, plan.what, keys=plan.keys)
+                                             plan.lattice.dx, plan.what, keys=plan.keys,
+                                             shift=shift)
     if problem:
         raise UnstableStep(problem)
     steps, dt = check_step_count(plan, stability["chi"])

@@ -11,7 +11,9 @@ run as a column of the sheet: 7 x 7 particles across (mirror walls, so the colum
 - :func:`ablation`: steady ablation under a uniform absorbed flux ``q`` with the
   vaporisation removal model: the front recedes at ``q / (rho (c (T_v - T_0) + L_f +
   L_v))``, measured as the slope of the removed depth against time over the last half
-  of a run of many diffusion times ``alpha / v^2``.
+  of a run of many diffusion times ``alpha / v^2``; and the solid ahead of it follows
+  ``T - T_0 ∝ exp(-v x / alpha)`` (the velocity follows from the energy balance alone,
+  the precursor from the conduction).
 - :func:`conductivity_slab`: a slab with ``k(T) = k_0 (1 + beta (T - T_0))`` between faces
   held at ``T_0`` and ``T_1``, run to steady state: the Kirchhoff potential is linear
   in ``z``, which gives ``T(z)``.
@@ -26,6 +28,7 @@ from scipy.optimize import brentq
 from scipy.special import erf, erfc
 
 from psph.cases import base
+from psph.geometry import labels
 from psph.studies.verification import config, only
 
 SEED = {"density": 7950.0, "heat_capacity": 470.0, "conductivity": 20.0}
@@ -116,8 +119,12 @@ def _fixed(cfg, **faces):
 
 
 # --- steady ablation -----------------------------------------------------------------------
-ABLATION = {"q": 3e10, "T_v": 3090.0, "L_f": 2.7e5, "L_v": 7.45e6, "depth": 200e-6,
-            "end": 3e-4}
+ABLATION = {"q": 3e10, "T_v": 3090.0, "L_f": 2.7e5, "L_v": 7.45e6, "depth": 400e-6,
+            "end": 6e-4, "window": (0.05, 0.5)}
+"""The front recedes 250 um in 6e-4 s (20 diffusion times ``alpha / v^2``) and leaves
+150 um (12 decay lengths ``alpha / v``) of solid ahead of it: on half of both the
+precursor's decay length came out 0.4 to 0.8% long at every dx, the insulated bottom's
+and the start's error, not the solver's."""
 
 
 def ablation_velocity(q, material, l_total) -> float:
@@ -126,8 +133,20 @@ def ablation_velocity(q, material, l_total) -> float:
                              + l_total))
 
 
+_ABLATIONS: dict = {}
+
+
 def ablation(comm, dx) -> dict:
-    """The front velocity, fitted over the last half of the run, against the steady one."""
+    """The front velocity, fitted over the last half of the run, against the steady one,
+    and the precursor ahead of it (:func:`precursor`); one run a ``dx`` (kept, since
+    ``psph verify`` checks both)."""
+    key = (id(comm), dx)
+    if key not in _ABLATIONS:
+        _ABLATIONS[key] = _ablation(comm, dx)
+    return _ABLATIONS[key]
+
+
+def _ablation(comm, dx) -> dict:
     p = ABLATION
     r_b = 25e-6
     power = p["q"] * math.pi * r_b**2
@@ -152,7 +171,27 @@ def ablation(comm, dx) -> dict:
     velocity = float(np.polyfit(t[late], depth[late], 1)[0])
     out.update(velocity=velocity, exact=exact, error=abs(velocity - exact) / exact,
                diffusion_times=float(t[-1] * exact**2 / m.diffusivity))
-    return out
+    if comm.is_root:
+        out.update(precursor(result["fields"], m, exact, p["window"]))
+    return comm.bcast(out)
+
+
+def precursor(fields, material, velocity, window) -> dict:
+    """The solid ahead of a steady front: ``T - T_0 = A exp(-v x / alpha)`` below the
+    melting isotherm, so ``log(T - T_0)`` is linear in depth, over the decay length
+    ``alpha / v``. Fitted over the particles whose rise is within ``window`` of the rise
+    to ``T_m`` (clear of the melting isotherm and of the cold end): the length's error
+    against ``alpha / v`` with the exact ``v``."""
+    m = material
+    live = fields["label"] != labels.REMOVED
+    z, rise = fields["position"][live, 2], fields["temperature"][live] - m.initial_temperature
+    span = m.melting_temperature - m.initial_temperature
+    ahead = (rise > window[0] * span) & (rise < window[1] * span)
+    slope = float(np.polyfit(z[ahead], np.log(rise[ahead]), 1)[0])  # z points up
+    exact = m.diffusivity / velocity
+    return {"decay_length": 1.0 / slope, "decay_exact": exact,
+            "precursor_error": abs(1.0 / slope - exact) / exact,
+            "precursor_points": int(np.count_nonzero(ahead))}
 
 
 # --- the k(T) slab ---------------------------------------------------------------------------

@@ -51,6 +51,9 @@ def compare_with_one_rank(config: Sheet, comm) -> dict:
             "same_labels": bool(np.array_equal(a["label"], b["label"])),
             "same_removal_times": bool(np.array_equal(a["removed_time"], b["removed_time"],
                                                       equal_nan=True)),
+            # within a step (the front's cascade interpolates them from the fields)
+            "max_removal_time_difference": float(np.nanmax(np.abs(
+                a["removed_time"] - b["removed_time"]), initial=0.0)),
             "same_label_counts_every_step": bool(series_same),
             "max_relative_temperature_difference":
                 float(np.abs(a["temperature"] - b["temperature"]).max() / scale),

@@ -1,4 +1,5 @@
-"""The closed-form check of a curved part: a sphere cooling with its surface held.
+"""The closed-form checks of a curved part: a sphere cooling with its surface held, and a
+sphere or a cylinder taking a uniform beam (:func:`curved_flux`).
 
 A sphere of radius ``R`` at ``T_0`` has its surface held at ``T_s`` from ``t = 0``. With
 ``Fo = alpha t / R^2`` the centre's excess over the surface is
@@ -61,4 +62,71 @@ def sphere(comm, dx: float) -> dict:
         exact = centre_excess(fourier)
         out.update(theta=float(theta), exact=exact, error=abs(theta - exact),
                    particles=int(f["gid"].size), fourier=fourier)
+    return comm.bcast(out)
+
+
+# --- a curved part under a flux ------------------------------------------------------------
+FLUX = {"R_dx": 8.0, "offset_dx": (0.31, 0.17, 0.43), "I": 1e9, "length_R": 4.0,
+        "steps": 20}
+"""A sphere, or a cylinder lying across the beam (its axis along x, ``length_R`` R long),
+of radius 8 dx with its centre off the lattice, under a uniform vertical beam of
+intensity ``I`` (W/m^2), for a few steps."""
+
+
+def flux_config(dx: float, shape: str):
+    """The part, its boundary cells' own volumes and the beam's power per shadow area."""
+    p = FLUX
+    r = p["R_dx"] * dx
+    centre = tuple(o * dx for o in p["offset_dx"])
+    part = (Part("sphere", centre=centre, radius=r) if shape == "sphere" else
+            Part("cylinder", centre=centre, radius=r, height=p["length_R"] * r, axis="x"))
+    cfg = config("laser_27k", "effects.laser.profile=uniform", "effects.laser.absorptivity=1.0",
+                 "effects.laser.normal_factor=none", "effects.laser.sampling=column",
+                 "numerics.scheme=PSE")
+    end = p["steps"] * 0.25 * dx * dx / cfg.material.diffusivity
+    laser = replace(cfg.effects.laser, power=p["I"] * np.pi * cfg.effects.laser.beam_radius**2,
+                    end=end)
+    cfg = replace(cfg, domain=Domain(dx=dx, parts=(part,)),
+                  numerics=replace(cfg.numerics, walls="one_sided", volumes="own"),
+                  time=replace(cfg.time, end=end))
+    return only(cfg, laser=laser), r
+
+
+_FLUXES: dict = {}
+
+
+def curved_flux(comm, dx: float, shape: str) -> dict:
+    """:func:`_curved_flux`, one run a shape and ``dx`` (``psph verify`` checks two of its
+    figures)."""
+    key = (id(comm), dx, shape)
+    if key not in _FLUXES:
+        _FLUXES[key] = _curved_flux(comm, dx, shape)
+    return _FLUXES[key]
+
+
+def _curved_flux(comm, dx: float, shape: str) -> dict:
+    """The power the part takes in against ``I`` times its exact shadow (``pi R^2`` for the
+    sphere, ``2 R L`` for the cylinder), its volume against the exact one, and the mean
+    rise against ``I A t / (rho c V)`` (``3 I t / (4 rho c R)`` for the sphere,
+    ``2 I t / (pi rho c R)`` for the cylinder): the beam's columns carry the shadow's area
+    and the boundary cells the part's volume (:mod:`psph.geometry.cover`)."""
+    p = FLUX
+    cfg, r = flux_config(dx, shape)
+    result = base.run(cfg, comm, keep_fields=True)
+    s = result["summary"]
+    shadow = np.pi * r * r if shape == "sphere" else 2.0 * r * p["length_R"] * r
+    volume = (4.0 / 3.0 * np.pi * r**3 if shape == "sphere"
+              else np.pi * r * r * p["length_R"] * r)
+    power = s["beam"]["intact_face_W"]
+    out = {"dx": dx, "shape": shape, "power": power, "exact_power": p["I"] * shadow,
+           "power_error": abs(power - p["I"] * shadow) / (p["I"] * shadow),
+           "residual": s["energy"]["relative_residual"]}
+    if comm.is_root:
+        f = result["fields"]
+        m = cfg.material
+        total = float(f["volume"].sum())
+        rise = float(np.dot(f["volume"], f["temperature"] - m.initial_temperature)) / total
+        exact = p["I"] * shadow * s["t_end"] / (m.density * m.heat_capacity * volume)
+        out.update(volume_error=abs(total - volume) / volume, rise=rise, exact_rise=exact,
+                   rise_error=abs(rise - exact) / exact)
     return comm.bcast(out)

@@ -50,3 +50,35 @@ def pulse_matrix(config, comm):
     particles, _, op = assemble(config, comm)
     keep = np.flatnonzero(~particles.on_face[: particles.n_owned])
     return op.matrix()[keep][:, keep], keep, particles, op
+
+
+def held_operators(scheme, kernel, h_over_dx, n=(9, 9, 12)):
+    """``(even, odd)``: the free rows' operator with the mirror's even images, and with
+    the held top face's odd images (dense)."""
+    from psph.numerics import face_images
+    from psph.numerics.lattice import Lattice
+    from psph.numerics.neighbours import build_neighbor_list
+    from psph.numerics.operator import assemble_operator
+    from psph.numerics.schemes.stability import blend_for
+
+    lattice = Lattice((0.0, 0.0, 0.0), tuple(float(k - 1) for k in n), 1.0)
+    pos, gid, _ = lattice.generate()
+    h = h_over_dx
+    nl = build_neighbor_list(pos, len(pos), 2.0 * h, gid, lattice)
+    vol = lattice.cell_volumes(gid)
+    op = assemble_operator(pos, vol, nl, scheme, kernel, h, 1.0,
+                           mirror=(lattice.lo, lattice.hi), blend=blend_for(scheme, kernel, h,
+                                                                           "lattice"))
+    matrix = op.matrix().toarray()[:, : len(pos)]
+    free = np.flatnonzero(pos[:, 2] < lattice.hi[2] - 1e-9)
+    i, j, w, _, _ = face_images.explicit_images(pos, vol, len(pos), op, lattice.lo,
+                                                lattice.hi, axis=2, side=1)
+    odd = matrix.copy()
+    np.add.at(odd, (i, j), -2.0 * w)
+    return matrix[np.ix_(free, free)], odd[np.ix_(free, free)]
+
+
+def rightmost_dense(matrix) -> float:
+    """The largest real part of an eigenvalue over the spectral radius (every eigenvalue)."""
+    values = np.linalg.eigvals(matrix)
+    return float(values.real.max() / np.abs(values).max())

@@ -60,11 +60,32 @@ def _cases():
         ("stefan_one_phase", "front position at 20 us", [(2e-6, 3e-3), (1e-6, 1.5e-3),
                                                          (0.25e-6, 3e-4)], 0.8,
          lambda c, dx: cf.stefan(c, dx)["error"]),
-        ("steady_ablation", "front velocity", [(2.5e-6, 5e-3), (1.25e-6, 2e-3)], None,
+        # the velocity follows from the energy balance: 6.1e-5 and 8.2e-5 measured, the
+        # fit of a depth that moves a layer at a time (no order: a floor)
+        ("steady_ablation", "front velocity", [(2.5e-6, 3e-4), (1.25e-6, 3e-4)], None,
          lambda c, dx: cf.ablation(c, dx)["error"]),
+        # the decay length alpha / v ahead of the front: 2.0e-3 and 2e-4 measured (the sign
+        # may change with the window of the fit, so no order is claimed)
+        ("steady_ablation_precursor", "decay length ahead of the front",
+         [(2.5e-6, 6e-3), (1.25e-6, 8e-4)], None,
+         lambda c, dx: cf.ablation(c, dx)["precursor_error"]),
         ("sphere_cooling", "centre excess at Fo = 0.1, surface held",
          [(5e-6, 4e-2), (2.5e-6, 1.2e-2), (1.25e-6, 5e-3)], 0.8,
          lambda c, dx: curved.sphere(c, dx)["error"]),
+        # a part of primitives under a uniform beam, R = 8 dx, the centre off the lattice
+        # (the same in lattice units at any dx: one resolution). The shadow's area in the
+        # beam columns: 7.7e-6 measured for the sphere (the rays' sampling of its rim), 1e-16
+        # for the cylinder across the beam (its shadow's edges lie on column edges)
+        ("curved_flux_sphere", "absorbed power vs I pi R^2", [(5e-6, 3e-5)], None,
+         lambda c, dx: curved.curved_flux(c, dx, "sphere")["power_error"]),
+        ("curved_flux_cylinder", "absorbed power vs I 2 R L", [(5e-6, 1e-14)], None,
+         lambda c, dx: curved.curved_flux(c, dx, "cylinder")["power_error"]),
+        # the mean rise against I A t / (rho c V): the power's and the own volumes' errors
+        # (4.2e-5 and 7.2e-5 measured; the cells' volumes sampled at 12^3 points)
+        ("curved_flux_sphere_rise", "mean rise vs 3 I t / (4 rho c R)", [(5e-6, 2e-4)], None,
+         lambda c, dx: curved.curved_flux(c, dx, "sphere")["rise_error"]),
+        ("curved_flux_cylinder_rise", "mean rise vs 2 I t / (pi rho c R)", [(5e-6, 3e-4)],
+         None, lambda c, dx: curved.curved_flux(c, dx, "cylinder")["rise_error"]),
         # the closed form held at the particles: 1.14e-6 and 1.17e-6 measured, the floor of
         # the Kirchhoff map's chords (psph.physics.thermo.SUBDIVISIONS), not of the scheme
         ("conductivity_slab_kT", "steady T(z), max over T_1 - T_0",

@@ -136,6 +136,13 @@ class Effect:
         return 0.0
 
     @classmethod
+    def stiffness(cls, params, config) -> float:
+        """The most this effect's rate can fall per kelvin of a particle's rise (1/s; a
+        loss's ``d(q A)/dT / (rho c V)`` at the hottest a run gets): the stable step
+        counts it. 0 for most effects."""
+        return 0.0
+
+    @classmethod
     def diffusivity_ratio(cls, params, config) -> float:
         """How much larger than the material's reference diffusivity this effect can make
         the effective one (the stable step divides by it); 1 for most effects."""

@@ -63,14 +63,56 @@ class Convection(_SurfaceLoss):
     name = "convection"
     Params = ConvectionParams
 
+    @classmethod
+    def stiffness(cls, params, config) -> float:
+        """``h_c A / (rho c V)``, ``A / V`` at most :data:`AREA_PER_VOLUME` / dx."""
+        return params.coefficient * AREA_PER_VOLUME / _rho_c_dx(config)
+
     def flux(self, temperature):
         return self.params.coefficient * (temperature - self.params.ambient)
+
+
+def hottest(config) -> float:
+    """The highest temperature a run's particles keep to the end of a step: the removal's
+    threshold (the seed's ``T_m``, the liquidus, the boiling point) with a removal, else
+    the material's boiling or melting point, or the hottest held face."""
+    m = config.material
+    effects = config.effects.named()
+    removal = effects.get("removal")
+    held = effects.get("fixed_temperature")
+    faces = [] if held is None else [held.top, held.bottom, held.surface]
+    if removal is not None:
+        hot = {"threshold": m.melting_temperature, "melt": m.liquidus,
+               "vaporisation": m.boiling_temperature or m.liquidus}[removal.model]
+    else:
+        hot = m.boiling_temperature or m.melting_temperature
+    return float(max([hot, m.initial_temperature, *faces]))
+
+
+def _rho_c_dx(config) -> float:
+    """``rho c dx`` with the material's least ``c`` (J/(m^2 K))."""
+    m = config.material
+    c = min([m.heat_capacity, *(v for _, v in m.heat_capacity_table)])
+    return m.density * c * config.domain.dx
+
+
+AREA_PER_VOLUME = 6.0
+"""The most surface a particle carries per volume, in 1/dx: a corner of the box (3/4 of
+``dx^2`` on 1/8 of ``dx^3``)."""
 
 
 @register
 class Radiation(_SurfaceLoss):
     name = "radiation"
     Params = RadiationParams
+
+    @classmethod
+    def stiffness(cls, params, config) -> float:
+        """``4 eps sigma T^3 A / (rho c V)`` at :func:`hottest`, ``A / V`` at most
+        :data:`AREA_PER_VOLUME` / dx, ``c`` the material's least."""
+        t = hottest(config)
+        return (4.0 * params.emissivity * params.stefan_boltzmann * t**3
+                * AREA_PER_VOLUME / _rho_c_dx(config))
 
     def flux(self, temperature):
         p = self.params

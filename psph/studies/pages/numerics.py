@@ -98,7 +98,8 @@ def face_images(results) -> dict[str, str]:
 
     rows = json.loads((results / "verify.json").read_text())
     out = {}
-    for case, key in (("flat_plate_erfc", "fi_fp"), ("gaussian_spot_semi_infinite", "fi_spot")):
+    for case, key in (("flat_plate_erfc", "fi_fp"), ("gaussian_spot_semi_infinite", "fi_spot"),
+                      ("held_face_erfc", "fi_held")):
         mine = [r for r in rows if r["case"] == case]
         orders = [observed_order([a["dx"], b["dx"]], [a["error"], b["error"]], limit=0)
                   for a, b in zip(mine, mine[1:])]
@@ -107,10 +108,19 @@ def face_images(results) -> dict[str, str]:
     return out
 
 
+def held_spectra(results) -> dict[str, str]:
+    """The largest real part over the radius with the held face's even and odd images,
+    over every scheme, kernel and h (``held_spectra.csv``)."""
+    rows = read_csv(results / "held_spectra.csv")
+    return {"held_even": span_of([r["even_max_re"] for r in rows], lambda v: sci(v)),
+            "held_odd": span_of([r["odd_max_re"] for r in rows], lambda v: sci(v)),
+            "held_configs": str(len(rows))}
+
+
 def prose(results=RESULTS) -> dict[str, str]:
     rec = stability.record(results)
     thetas = [r["theta"] for r in rec["symbols"] if r["theta"] > 0]
     return (bsh_moments(rec) | hard_depths(results) | couplings(results, rec)
-            | face_images(results)
+            | face_images(results) | held_spectra(results)
             | {"theta_range": span_of(thetas, ".3f"),
                "rkc_interval": stability.rkc(rec)["rkc_interval"]})
