@@ -121,3 +121,26 @@ def test_odd_images_at_a_held_face_grow_no_mode(scheme, kernel):
     even, odd = held_operators(scheme, kernel, 1.5)
     assert rightmost_dense(odd) < -1e-3
     assert rightmost_dense(even) < -1e-3
+
+
+def test_a_sphere_held_at_its_radius_holds_no_particle_and_images_every_row_near_it():
+    """``held_at = "geometry"``: no particle is held; the rows near the surface (one-sided,
+    so nothing folded) see the odd images, and the field ``T_w`` everywhere is steady (its
+    images carry ``2 T_w - T_w``: no power, to round-off)."""
+    from psph.studies import curved
+    from psph.studies.verification import simulation
+
+    cfg = curved.sphere_config(5e-6)
+    from psph.parallel import world
+
+    case, sim = simulation(cfg, world().split(world().rank))
+    fixed = sim.effect("fixed_temperature")
+    images = fixed.images
+    assert images is not None and not images.folded and fixed.rows.size == 0
+    # one-sided rows are not folded: the images fill every row near the surface
+    assert np.unique(images.rows).size > 100
+    t_w = cfg.effects.fixed_temperature.surface
+    sim.context.conducted = np.full(sim.particles.n_local, t_w)
+    out = np.zeros(sim.particles.n_owned)
+    assert abs(images.add_rate(None, 0.0, out)) < 1e-12 * np.abs(images.weights).sum()
+    assert np.abs(out).max() < 1e-9 * t_w * np.abs(images.weights).max()

@@ -281,7 +281,7 @@ def test_a_ring_without_a_beam_reports_a_finite_removed_volume(comm):
     from psph.studies.curved import sphere_config
     from psph.studies.verification import only
 
-    cfg = sphere_config(2.5e-6)
+    cfg = sphere_config(2.5e-6, "particles")
     ring = (Part("cylinder", centre=(0.0, 0.0, 0.0), radius=30e-6, height=20e-6),
             Part("cylinder", operation="difference", centre=(0.0, 0.0, 0.0), radius=12e-6,
                  height=20e-6))

@@ -83,10 +83,7 @@ def explicit_images(positions, volume, n_owned, op, lo, hi, axis=2, side=1, acti
     the local index of the particle imaged), ``depth`` and ``on_face`` over the local
     particles. ``op`` is the assembled operator: its schemes, kernel, blend, fallback and
     surface rows are reassembled over the cloud with these images explicit (local)."""
-    from psph.numerics.operator import assemble_operator
-
     positions = np.ascontiguousarray(positions, dtype=np.float64)
-    n_local = positions.shape[0]
     radius = SUPPORT_FACTOR * op.h
     face_at = hi[axis] if side > 0 else lo[axis]
     depth = side * (face_at - positions[:, axis])
@@ -95,26 +92,38 @@ def explicit_images(positions, volume, n_owned, op, lo, hi, axis=2, side=1, acti
     rows = depth[:n_owned] < radius
     if active is not None:
         rows &= active
-    # the cloud with the images explicit: local particles, then the images of the sources
     images = positions[sources].copy()
     images[:, axis] = 2.0 * face_at - images[:, axis]
-    cloud = np.concatenate([positions, images])
-    vol = np.concatenate([np.where(on_face, 2.0 * volume, volume), volume[sources]])
-    neighbors = _neighbours(cloud, n_owned, np.flatnonzero(rows), radius)
     box = [np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)]
     box[side > 0][axis] = np.inf if side > 0 else -np.inf  # the face's images are explicit
+    # a face particle's image is itself: its doubled volume stands for it
+    vol = np.where(on_face, 2.0 * volume, volume)
+    i, j, w = image_weights(positions, vol, n_owned, op, images, sources, rows, tuple(box))
+    return i, j, w, depth, on_face
+
+
+def image_weights(positions, volume, n_owned, op, images, sources, rows, mirror=None):
+    """``(rows, sources, weights)``: the weight each owned row in ``rows`` (bool) gives each
+    image point (``images[k]`` of the local particle ``sources[k]``, with its volume), its
+    scheme reassembled over the local particles and the images (``mirror``: the faces that
+    still reflect, or None)."""
+    from psph.numerics.operator import assemble_operator
+
+    n_local = positions.shape[0]
+    cloud = np.concatenate([positions, images])
+    vol = np.concatenate([volume, volume[sources]])
+    neighbors = _neighbours(cloud, n_owned, np.flatnonzero(rows), SUPPORT_FACTOR * op.h)
     blend = (op.blend_scheme, op.blend) if op.blend > 0.0 else None
     explicit = assemble_operator(
         cloud, vol, neighbors, op.scheme, op.kernel, op.h, op.dx, active_rows=rows,
         cond_limit=op.cond_limit, surface_rows=op.surface, surface_scheme=op.surface_scheme,
-        mirror=tuple(box), blend=blend, coupling_rule="rows",
+        mirror=mirror, blend=blend, coupling_rule="rows",
         column_set=np.zeros(cloud.shape[0], dtype=np.int8))
     slots, row_of = explicit.entries()
     w = explicit.weights()[slots]
     col = explicit.col[slots].astype(np.int64)
     image = col >= n_local
-    return (row_of[image].astype(np.int64), sources[col[image] - n_local], w[image], depth,
-            on_face)
+    return row_of[image].astype(np.int64), sources[col[image] - n_local], w[image]
 
 
 def build(positions, volume, n_owned, op, halo, lo, hi, area, active=None, axis=2) -> FaceSpread:

@@ -7,10 +7,14 @@ A sphere of radius ``R`` at ``T_0`` has its surface held at ``T_s`` from ``t = 0
     theta(0, t) = (T(0, t) - T_s) / (T_0 - T_s) = 2 sum_{n >= 1} (-1)^(n+1) exp(-n^2 pi^2 Fo).
 
 The sphere is a primitive part (``[[domain.parts]]``) on its bounding lattice, its
-centre on a node; it has no mirror planes, so its walls are one-sided, and its
-boundary particles (a missing 6-neighbour) are held at ``T_s``
-(``effects.fixed_temperature.surface``). The held layer's mean radius lies about
-``dx/2`` inside ``R``, so the centre's excess converges at first order.
+centre on a node; it has no mirror planes, so its walls are one-sided. Its surface is
+held at ``T_s`` at ``R`` itself (``effects.fixed_temperature.held_at = "geometry"``): the
+rows near it see the odd image of each neighbour across the tangent plane at its foot,
+carrying ``2 T_s - T_j``; no particle is held, the boundary cells carry the sphere's volume
+in them (``numerics.volumes = "own"``), and every row is PSE (conservative with unequal
+volumes). The centre's excess converges at second order, from one side. With
+``held_at = "particles"`` the boundary particles (a missing 6-neighbour) are held
+instead, a layer about ``0.44 dx`` inside ``R``.
 """
 
 from __future__ import annotations
@@ -33,7 +37,10 @@ def centre_excess(fourier: float, terms: int = 200) -> float:
     return float(2.0 * np.sum((-1.0) ** (n + 1) * np.exp(-(n * np.pi) ** 2 * fourier)))
 
 
-def sphere_config(dx: float):
+def sphere_config(dx: float, held_at: str = "geometry"):
+    """The cooling sphere; ``held_at = "geometry"``: its surface held at R by odd images
+    through the tangent plane (the boundary cells carry the sphere's volume in them);
+    ``"particles"``: its boundary particles held (a layer about dx/2 inside R)."""
     p = SPHERE
     cfg = config("laser_27k", f"material.initial_temperature={p['T0']!r}")
     end = p["Fo"] * p["R"] ** 2 / cfg.material.diffusivity
@@ -41,15 +48,18 @@ def sphere_config(dx: float):
 
     cfg = replace(cfg, domain=Domain(dx=dx, parts=(Part("sphere", centre=(0.0, 0.0, 0.0),
                                                         radius=p["R"]),)),
-                  numerics=replace(cfg.numerics, walls="one_sided", volumes="full"),
+                  numerics=replace(cfg.numerics, walls="one_sided",
+                                   volumes="own" if held_at == "geometry" else "full",
+                                   scheme="PSE" if held_at == "geometry" else cfg.numerics.scheme),
                   time=replace(cfg.time, end=end))
-    return only(cfg, fixed_temperature=FixedTemperatureParams(surface=p["Ts"], layers=1))
+    return only(cfg, fixed_temperature=FixedTemperatureParams(surface=p["Ts"], layers=1,
+                                                              held_at=held_at))
 
 
-def sphere(comm, dx: float) -> dict:
+def sphere(comm, dx: float, held_at: str = "geometry") -> dict:
     """The centre's excess at ``Fo = 0.1`` against the series (collective)."""
     p = SPHERE
-    cfg = sphere_config(dx)
+    cfg = sphere_config(dx, held_at)
     result = base.run(cfg, comm, keep_fields=True)
     s = result["summary"]
     out = {"dx": dx, "residual": s["energy"]["relative_residual"], "time": s["t_end"]}

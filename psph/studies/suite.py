@@ -69,8 +69,12 @@ def _cases():
         ("steady_ablation_precursor", "decay length ahead of the front",
          [(2.5e-6, 6e-3), (1.25e-6, 8e-4)], None,
          lambda c, dx: cf.ablation(c, dx)["precursor_error"]),
-        ("sphere_cooling", "centre excess at Fo = 0.1, surface held",
-         [(5e-6, 4e-2), (2.5e-6, 1.2e-2), (1.25e-6, 5e-3)], 0.8,
+        # the surface held at R by odd images through the tangent plane, PSE in every row,
+        # the boundary cells' own volumes: 1.66e-2, 4.24e-3, 9.33e-4 measured (orders 1.96,
+        # 2.18, one sign); the boundary particles held (a layer about 0.44 dx inside R) gave
+        # 1.75e-2, 5.32e-3, 1.97e-3, whose orders 1.72 and 1.43 came from cancelling errors
+        ("sphere_cooling", "centre excess at Fo = 0.1, surface at R",
+         [(5e-6, 4e-2), (2.5e-6, 1.2e-2), (1.25e-6, 3e-3)], 1.8,
          lambda c, dx: curved.sphere(c, dx)["error"]),
         # a part of primitives under a uniform beam, R = 8 dx, the centre off the lattice
         # (the same in lattice units at any dx: one resolution). The shadow's area in the

@@ -10,6 +10,9 @@ from psph import require
 from psph.config.effects.schemas import schema
 
 
+HELD_AT = ("particles", "geometry")
+
+
 @schema("fixed_temperature", order=40)
 @dataclass(frozen=True)
 class FixedTemperatureParams:
@@ -20,10 +23,16 @@ class FixedTemperatureParams:
     surface: float = 0.0  # the whole surface (every face of the box, or of a part)
     layers: int = 1  # lattice layers held at each named face
     profile: tuple = ()  # ((z, T), ...): the held particles take T(z) (m, K)
+    # "particles": the surface's particles are held; "geometry": a sphere's surface at its
+    # radius, by odd images through the tangent plane (no particle held)
+    held_at: str = "particles"
 
     def __post_init__(self):
         s = "effects.fixed_temperature"
         require.non_negative(s, self, "top", "bottom", "surface")
+        require.choice(s, "held_at", self.held_at, HELD_AT)
+        if self.held_at == "geometry" and not self.surface:
+            raise ValueError(f"{s}.held_at = 'geometry' holds a part's surface: give surface (K)")
         if not (self.top or self.bottom or self.surface):
             raise ValueError("effects.fixed_temperature: give top, bottom or surface (K)")
         if self.surface and (self.top or self.bottom):
@@ -50,3 +59,13 @@ class FixedTemperatureParams:
         if config.domain.is_solid and (self.top or self.bottom):
             raise ValueError("effects.fixed_temperature.top and .bottom hold the box's faces; "
                              "a part (domain.mesh or domain.parts) has none: use surface")
+        if self.held_at == "geometry":
+            parts = config.domain.parts
+            if (len(parts) != 1 or parts[0].shape != "sphere" or config.domain.rotate
+                    or config.domain.translate):
+                raise ValueError("effects.fixed_temperature.held_at = 'geometry' needs a part "
+                                 "that is one sphere ([[domain.parts]], not rotated or moved); "
+                                 "use held_at = 'particles'")
+            if config.numerics.surface_scheme != "PSE":
+                raise ValueError("effects.fixed_temperature.held_at = 'geometry' needs "
+                                 "numerics.surface_scheme = 'PSE' (its rows see the images)")

@@ -35,16 +35,20 @@ class HeldFaceImages(Source):
     name = "held_faces"
     ledger = "absorbed"
 
-    def __init__(self, context, rows, columns, weights, conducted_face):
+    def __init__(self, context, rows, columns, weights, conducted_face, folded=True):
         super().__init__(None, context)
         self.rows, self.columns = rows, columns
-        self.weights = 2.0 * context.material.diffusivity * weights  # du/dt per unit phi
+        self.weights = context.material.diffusivity * weights  # du/dt per unit phi
         self.face = conducted_face  # phi_w of each entry
+        self.folded = folded  # the operator holds the even images already (a mirrored face)
         self.n = context.n_owned
 
     def add_rate(self, temperature, t, out) -> float:
         phi = self.context.conducted
-        term = self.weights * (self.face - phi[self.columns])
+        if self.folded:  # odd minus even: 2 w (phi_w - phi_j)
+            term = 2.0 * self.weights * (self.face - phi[self.columns])
+        else:  # the whole image: w (2 phi_w - phi_j - phi_i)
+            term = self.weights * (2.0 * self.face - phi[self.columns] - phi[self.rows])
         rate = np.bincount(self.rows, weights=term, minlength=self.n)
         out += rate
         return float(np.dot(rate, self.context.heat_capacity))
@@ -69,6 +73,8 @@ class FixedTemperature(Update):
                  (ctx.ijk[:n, 2] < k, params.bottom, -1))
         if params.surface:
             faces = ((ctx.workpiece.held(ctx.ijk[:n], k), params.surface, 0),)
+        if params.held_at == "geometry":  # no particle held: the sphere's images hold R
+            faces = ((np.zeros(n, dtype=np.bool_), params.surface, 0),)
         sides = []
         for held, temperature, side in faces:
             if temperature:
@@ -84,7 +90,8 @@ class FixedTemperature(Update):
                 targets.append(np.array([sc.state_at(x) for x in t]) if sc is not None else t)
         self.rows = np.concatenate(rows)
         self.target = np.concatenate(targets)
-        self.images = self._odd_images(sides)
+        self.images = (self._sphere_images(params.surface) if params.held_at == "geometry"
+                       else self._odd_images(sides))
 
     def companions(self) -> list:
         return [self.images] if self.images is not None else []
@@ -113,6 +120,31 @@ class FixedTemperature(Update):
             return None
         i, j, w, phi = (np.concatenate(x) for x in zip(*parts))
         return HeldFaceImages(ctx, i, j, w, phi)
+
+    def _sphere_images(self, temperature):
+        """:class:`HeldFaceImages` of a sphere's surface held at its radius: neighbour ``j``
+        at depth ``d_j = R - |x_j - c|`` has its odd image ``c + (R + d_j) n_j`` across the
+        tangent plane at its foot (``n_j`` the radial direction), carrying
+        ``2 T_w - T_j``; the rows are one-sided, so the whole image term is added."""
+        from psph.numerics.face_images import image_weights
+
+        ctx = self.context
+        op = ctx.operator
+        sphere = ctx.workpiece.part.parts[0]
+        centre, r = np.asarray(sphere.centre, dtype=np.float64), sphere.radius
+        pos = ctx.particles.positions
+        rel = pos - centre
+        dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+        depth = r - dist
+        radius = 2.0 * op.h
+        sources = np.flatnonzero((depth < radius) & (dist > 0.0))
+        images = centre + rel[sources] * ((r + depth[sources]) / dist[sources])[:, None]
+        rows = depth[: ctx.n_owned] < radius
+        i, j, w = image_weights(pos, ctx.particles.volume, ctx.n_owned, op, images, sources,
+                                rows, op.mirror)
+        sc = ctx.state_change
+        phi = self._conducted(sc.state_at(temperature) if sc is not None else temperature)
+        return HeldFaceImages(ctx, i, j, w, np.full(i.size, phi), folded=False)
 
     def _conducted(self, state) -> float:
         """The conducted field at the state ``state``."""

@@ -127,13 +127,15 @@ def verify_section():
                 "docs/results/verify.json`.", "",
                 "`sphere_cooling` is the curved part (`psph/studies/curved.py`): a sphere of "
                 "50 um radius at 1300 K, a primitive part on its bounding lattice, its "
-                "boundary particles held at 300 K, against the series "
+                "surface held at 300 K at R itself, against the series "
                 "`theta(0) = 2 sum (-1)^(n+1) exp(-n^2 pi^2 Fo)` at its centre (a node). "
-                "It has no mirror planes: its walls are one-sided, and its rows cut by the "
-                "surface use the surface scheme. The held layer lies about dx/2 inside R, "
-                f"so first order is expected; it converges faster ({orders}), and that order "
-                "comes from errors of opposite sign, so it proves less than it seems "
-                "(holding the surface at R itself is still to be done).", "",
+                "It has no mirror planes: its rows near the surface see the odd image of each "
+                "neighbour across the tangent plane at its foot (`2 T_s - T_j`; "
+                "`effects.fixed_temperature.held_at = \"geometry\"`), its boundary cells "
+                "carry the sphere's volume in them, and every row is PSE. It converges at "
+                f"second order from one side ({orders}); holding the boundary particles "
+                "instead (a layer about 0.44 dx inside R) gave orders from cancelling "
+                "errors.", "",
                 "The column cases (`held_face_erfc`, `stefan_one_phase`, `steady_ablation`, "
                 "`conductivity_slab_kT`; `psph/studies/closed_forms.py`) run PSE in every row: "
                 "in a column seven particles wide every row is next to a wall row, and the "
