@@ -88,3 +88,18 @@ def test_a_particle_past_its_removal_enthalpy_is_removed_on_any_face(where):
     # 1e-15 relative): every joule of it is stored, or removed with what left
     injected = case.heat_capacity[i] * (removal.threshold + 1e5 - before)
     assert abs(row["residual"]) == pytest.approx(injected, rel=1e-12)
+
+
+def test_the_watchdog_passes_over_what_leaves_but_not_a_non_finite_value():
+    """A particle that this step's removal takes may be far out of bounds (its energy goes
+    with it or down its column), but not infinite or NaN: that is still a blow-up."""
+    from psph.stepping.watchdog import _scan
+
+    field = np.array([300.0, 2e5, np.inf, np.nan, 400.0])
+    label = np.full(5, INTERIOR)
+    leaving = np.array([0, 1, 1, 0, 0], dtype=np.uint8)
+    bad, hi, lo = _scan(field, label, leaving, 5, 0.0, 1e5)
+    assert bad == 2 and hi == 2e5 and lo == 300.0
+    leaving[2] = 0
+    field[2] = 500.0
+    assert _scan(field, label, leaving, 5, 0.0, 1e5)[0] == 3  # the NaN, not left

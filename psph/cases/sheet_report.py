@@ -80,6 +80,7 @@ class SheetReport:
         carry eigenvalues beyond the set-up spectrum: scale the spectral bound by the
         ratio (a heuristic; the watchdog stops a run that actually blows up)."""
         st = sim.stability
+        bound += st.get("source_shift", 0.0)  # the set-up's bound counts the sources too
         if bound <= st["gershgorin_bound"]:
             return
         st["spectral_bound"] *= bound / st["gershgorin_bound"]

@@ -20,9 +20,13 @@ the rows near the face in the shares
     ``D_ic = V_i g_ic / sum_i V_i g_ic``,  ``g_ic = sum_{j in column c} w_ij' 2 d_j``,
 
 normalised so that the rows take exactly ``P_c`` (the ledger closes to round-off, not to
-the scheme's error). On the regular lattice the normalisation is 1 to a few parts in a
-thousand, and the flux then reaches the surface temperature at second order (the
-images reproduce a field quadratic in depth exactly where the scheme does).
+the scheme's error). On the regular lattice, with one scheme exact for quadratics in
+every row near the face, the normalisation is 1 to round-off and the images reproduce a
+field quadratic in depth exactly up to the face; with FMFS inside and PSE on the surface
+rows (the cross pairs coupled, which the images follow: an image takes its source's
+set) it is 0.924, the coupling's own inconsistency in the rows next to the surface set
+(an even quadratic gets 1.076 and 0.924 of its Laplacian there), and the surface
+temperature is still second order (``psph verify``).
 
 The weights ``w_ij'`` are each row's own scheme's: the rows near the face are assembled
 once more over the cloud with the images made explicit (the face not mirrored, the face
@@ -114,11 +118,17 @@ def image_weights(positions, volume, n_owned, op, images, sources, rows, mirror=
     vol = np.concatenate([volume, volume[sources]])
     neighbors = _neighbours(cloud, n_owned, np.flatnonzero(rows), SUPPORT_FACTOR * op.h)
     blend = (op.blend_scheme, op.blend) if op.blend > 0.0 else None
+    # the cross pairs of rows of two sets share the pair scheme's weight (coupling "pairs"):
+    # an image point takes its source's set, so a row weighs it as the operator weighs the
+    # source (the averaged conductances are the rows' own weights near the face)
+    pairs = op.coupling == "pairs" and op.column_set is not None
+    sets = (np.concatenate([op.column_set[:n_local], op.column_set[sources]]) if pairs
+            else np.zeros(cloud.shape[0], dtype=np.int8))
     explicit = assemble_operator(
         cloud, vol, neighbors, op.scheme, op.kernel, op.h, op.dx, active_rows=rows,
         cond_limit=op.cond_limit, surface_rows=op.surface, surface_scheme=op.surface_scheme,
-        mirror=mirror, blend=blend, coupling_rule="rows",
-        column_set=np.zeros(cloud.shape[0], dtype=np.int8))
+        mirror=mirror, blend=blend, coupling_rule="pairs" if pairs else "rows",
+        column_set=sets)
     slots, row_of = explicit.entries()
     w = explicit.weights()[slots]
     col = explicit.col[slots].astype(np.int64)

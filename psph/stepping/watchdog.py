@@ -81,7 +81,7 @@ class Watchdog:
 def _scan(field, label, leaving, n, lo, hi):
     """``(index of the first live owned particle whose T is not finite or out of
     bounds, or -1; max and min T of the live owned particles)``; the particles that this
-    step's removal takes (``leaving``) count in the range but are not judged."""
+    step's removal takes (``leaving``) count in the range and are judged only finite."""
     bad = -1
     top = -np.inf
     bottom = np.inf
@@ -89,7 +89,7 @@ def _scan(field, label, leaving, n, lo, hi):
         if label[i] == REMOVED:
             continue
         t = field[i]
-        if leaving[i] and t == t:
+        if leaving[i] and abs(t) < np.inf:  # leaving, and finite: not judged
             top = max(top, t)
             bottom = min(bottom, t)
             continue

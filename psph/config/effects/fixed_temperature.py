@@ -66,6 +66,9 @@ class FixedTemperatureParams:
                 raise ValueError("effects.fixed_temperature.held_at = 'geometry' needs a part "
                                  "that is one sphere ([[domain.parts]], not rotated or moved); "
                                  "use held_at = 'particles'")
-            if config.numerics.surface_scheme != "PSE":
+            if (config.numerics.surface_scheme != "PSE"
+                    or config.numerics.truncated_rows != "surface_scheme"):
                 raise ValueError("effects.fixed_temperature.held_at = 'geometry' needs "
-                                 "numerics.surface_scheme = 'PSE' (its rows see the images)")
+                                 "numerics.surface_scheme = 'PSE' and truncated_rows = "
+                                 "'surface_scheme' (the rows that see the images are the "
+                                 "rows the surface cuts)")

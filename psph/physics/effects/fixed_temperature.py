@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from psph.config.effects.fixed_temperature import FixedTemperatureParams
+from psph.geometry import labels
 from psph.physics.effects.base import Source, Update, register
 
 
@@ -42,6 +43,14 @@ class HeldFaceImages(Source):
         self.face = conducted_face  # phi_w of each entry
         self.folded = folded  # the operator holds the even images already (a mirrored face)
         self.n = context.n_owned
+
+    def refresh(self, changed=None):
+        """Drop the images of removed particles and those removed rows see."""
+        alive = self.context.label != labels.REMOVED
+        keep = alive[self.rows] & alive[self.columns]
+        if not keep.all():
+            self.rows, self.columns = self.rows[keep], self.columns[keep]
+            self.weights, self.face = self.weights[keep], self.face[keep]
 
     def add_rate(self, temperature, t, out) -> float:
         phi = self.context.conducted

@@ -226,6 +226,8 @@ def _pass_down(gone, below, label, molten, field, previous, heat_capacity, thres
         excess = heat_capacity[g] * (field[g] - threshold)
         early[g] = min(dt, max(0.0, excess / power[g])) if power[g] > 0.0 else 0.0
         b = below[g]
+        if not excess < np.inf:  # not finite: it stays, for the watchdog to name
+            continue
         if excess <= 0.0 or b < 0 or label[b] == REMOVED:
             continue  # a particle at the bottom of its column takes its excess out
         field[b] += excess / heat_capacity[b]
