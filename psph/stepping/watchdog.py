@@ -52,6 +52,8 @@ class Watchdog:
         field[:n] = sim.previous
         sim.halo.update(field)
         temperature, conducted = sim.temperature_and_conducted(field)
+        if sim.context is not None:  # the sources that read it see the step's start
+            sim.context.conducted = conducted
         parts = {"conduction": sim.operator.apply(conducted, np.zeros(n), sim.alpha)}
         for effect in sim.sources:
             parts[effect.name] = np.zeros(n)
