@@ -54,7 +54,6 @@ class Removal(Update):
         self.pass_on = params.model != "threshold"  # the seed's takes all its energy
         self.down = self.pass_on and params.excess == "down"
         self.below = _below(ctx.ijk, ctx.n_owned) if self.down else None
-        self.deepest = 0  # the most layers one column lost in one step (the cascade's reach)
         self.early = np.zeros(ctx.n_owned)  # how long before the step's end each went (down)
         self.excess = np.zeros(ctx.particles.n_local) if self.pass_on else None
         n, n_local = ctx.n_owned, ctx.particles.n_local
@@ -83,10 +82,9 @@ class Removal(Update):
         self.gone = _mark_molten(field, ctx.label, self.threshold, ctx.n_owned, self.molten)
         if self.down and self.gone.size:  # the excess down the columns, melting as it goes
             top_first = self.gone[np.argsort(-ctx.ijk[self.gone, 2], kind="stable")]
-            self.gone, layers = _pass_down(top_first, self.below, ctx.label, self.molten, field,
-                                           ctx.previous, ctx.heat_capacity, self.threshold,
-                                           ctx.dt, self.early)
-            self.deepest = max(self.deepest, layers)
+            self.gone, _ = _pass_down(top_first, self.below, ctx.label, self.molten, field,
+                                      ctx.previous, ctx.heat_capacity, self.threshold, ctx.dt,
+                                      self.early)
         gone = self.gone
         energy = float(np.dot(ctx.heat_capacity[gone],
                               field[gone] - material.initial_temperature))
