@@ -3,6 +3,9 @@
     source run/env.sh
     mpirun -n 2 .venv/bin/python studies/physics_study.py              # about 25 minutes
     mpirun -n 2 .venv/bin/python studies/physics_study.py --sizes 27k,203k   # 1 minute
+    mpirun -n 2 .venv/bin/python studies/physics_study.py --models melt,vaporisation \
+        --set effects.removal.excess=neighbours --tag excess_neighbours \
+        --window-from docs/results/physics_convergence.csv       # the excess side by side
     .venv/bin/python studies/physics_study.py --from-run out/drilling_12500k --models vaporisation \
         --sizes 12500k --tag 12500k --window-from docs/results/physics_convergence.csv
 
@@ -53,16 +56,16 @@ FIELDS = ("model", "size", "dx_um", "h_over_dx", "particles", "steps", "velocity
           "depth_um", "penetration_time_us", "relative_residual", "loop_s", "date", "cpu")
 
 
-def configuration(model, size):
+def configuration(model, size, overrides=()):
     import psph
 
     dx, h, seed_scene = SIZES[size]
     if model == "seed":  # the seed's scene of that size, or its 1.6M one at this h/dx
         return psph.load(seed_scene or "laser_1600k",
-                         ['output.dir=""', f"numerics.h_over_dx={h}"]).config
+                         ['output.dir=""', f"numerics.h_over_dx={h}", *overrides]).config
     removal = "threshold" if model.startswith("threshold") else model
     return psph.load("drilling", ['output.dir=""', f"domain.dx={dx}", f"numerics.h_over_dx={h}",
-                                  f"effects.removal.model={removal}"]).config
+                                  f"effects.removal.model={removal}", *overrides]).config
 
 
 def mean_depth(fields, times, cfg):
@@ -145,6 +148,8 @@ def main():
     parser.add_argument("--sizes", default=",".join(SIZES))
     parser.add_argument("--models", default=",".join(MODELS))
     parser.add_argument("--tag", default="", help="write physics_convergence_TAG.csv etc.")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="an override of every run's scene (with --tag: a variant)")
     parser.add_argument("--window", default="", help="FROM,TO in um: the fitted depths "
                         "(default: 20%% to 80%% of the smallest final depth of the runs)")
     parser.add_argument("--window-from", default="", help="a physics_convergence CSV: "
@@ -171,7 +176,7 @@ def main():
     for model in args.models.split(","):
         runs = []
         for size in args.sizes.split(","):
-            cfg = configuration(model, size)
+            cfg = configuration(model, size, args.set)
             result = run_case(cfg, comm, keep_fields=True)
             s, series = result["summary"], result["series"]
             t = np.array([r["time"] for r in series])

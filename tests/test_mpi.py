@@ -95,10 +95,13 @@ def test_removal_models_with_the_beam_on_a_rank_cut_match_one_rank(comm, model):
     assert report["max_relative_temperature_difference"] <= 1e-12
 
 
-@pytest.mark.parametrize("excess", ["down", "neighbours"])
-def test_flux_images_and_the_front_on_a_rank_cut_match_one_rank(comm, excess):
-    """The top face's flux shares reach rows on the other rank, and the front's cascade
-    flags go through the halo: the same run as on one rank."""
+@pytest.mark.parametrize("excess, cut_flux", [("down", "particle"), ("neighbours", "particle"),
+                                              ("down", "spread")])
+def test_flux_images_and_the_front_on_a_rank_cut_match_one_rank(comm, excess, cut_flux):
+    """The top face's flux shares reach rows on the other rank, so do the cut face's
+    (``cut_flux = "spread"``: the absorbers' planes go through the halo, their totals come
+    back), and the front's cascade flags go through the halo: the same run as on one
+    rank."""
     import psph
     from psph.studies.compare import beam_on_cut, compare_with_one_rank
 
@@ -107,6 +110,7 @@ def test_flux_images_and_the_front_on_a_rank_cut_match_one_rank(comm, excess):
         "material.latent_heat_fusion=2.7e5", "effects.enthalpy.latent_heat=true",
         "effects.removal.model=melt", "numerics.surface_flux=images",
         f"effects.removal.excess={excess}", "effects.laser.power=400", "time.end=40e-6",
+        f"numerics.cut_flux={cut_flux}",
         "effects.laser.end=40e-6"]).config
     report = compare_with_one_rank(beam_on_cut(config, comm.size), comm)
     assert report["removed"] > 30

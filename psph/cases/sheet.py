@@ -178,7 +178,8 @@ class SheetCase(Case):
             label=self.label,
             heat_capacity=self.heat_capacity, kernel=cfg.numerics.kernel, dt=built.dt,
             changed=np.zeros(n, dtype=np.bool_), rebuild_rows=self.rebuild_rows,
-            face_spread=self._face_spread(built))
+            face_spread=self._face_spread(built),
+            cut_spread=cfg.numerics.cut_flux == "spread")
         watchdog = Watchdog(cfg.watchdog, self.label)
         self.reporter = sheet_report.SheetReport(self, watchdog)
         effects = build_effects(cfg.effects.named(), self.context)

@@ -19,6 +19,7 @@ from psph.numerics.schemes import SCHEMES
 WALLS = ("mirror", "one_sided")
 TRUNCATED_ROWS = ("surface_scheme", "scheme")
 SURFACE_FLUXES = ("images", "particle")
+CUT_FLUXES = ("particle", "spread")
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,10 @@ class SheetNumerics(Numerics):
     # the beam's flux on the mirrored top face: carried by the images of the rows under it
     # (second order, psph.numerics.face_images), or put into the face particle (the seed)
     surface_flux: str = "images"
+    # the flux of an absorber off the intact top face (a cut face, a hole's wall): into the
+    # particle, or spread over the rows under it in the shares of (L phi)_i, phi the depth
+    # below its tangent plane (second order on a conducting cut; psph.numerics.surface_spread)
+    cut_flux: str = "particle"
 
     def __post_init__(self):
         super().__post_init__()
@@ -89,6 +94,7 @@ class SheetNumerics(Numerics):
         require.choice(s, "walls", self.walls, WALLS)
         require.choice(s, "truncated_rows", self.truncated_rows, TRUNCATED_ROWS)
         require.choice(s, "surface_flux", self.surface_flux, SURFACE_FLUXES)
+        require.choice(s, "cut_flux", self.cut_flux, CUT_FLUXES)
         if self.walls == "mirror" and self.volumes != "cell":
             raise ValueError(
                 f"numerics.walls = 'mirror' needs numerics.volumes = 'cell' (a face particle "

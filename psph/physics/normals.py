@@ -94,14 +94,17 @@ class LabelGrid:
 
 
 @njit(cache=True)
-def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, exterior, out):
+def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, exterior, out,
+                 mirrored=False):
     """Outward unit normals of ``rows`` from the colour function of the void.
 
     The colour ``c`` is 1 in the void and 0 in the material, and
     ``grad c_i = sum_{j void} V grad_i W_ij`` over the lattice nodes ``j`` of the
     support of ``i`` that are void: removed particles, and every node above the top
-    face (over the whole plane ``z > lz``, where the beam comes from). Nodes outside
-    the other faces do not count: no beam reaches them. On a part (``exterior``) every
+    face (over the whole plane ``z > lz``, where the beam comes from). Nodes below the
+    bottom face do not count: no beam reaches them; nodes outside a side face count as
+    the node they mirror where the box's walls mirror (``mirrored``: a cut that reaches a
+    wall continues beyond it), and not otherwise. On a part (``exterior``) every
     node outside it is void. ``grad c`` points from the material into the void, so
     ``n = grad c / |grad c|``. Only positions and labels are read, never a removed
     particle's temperature. Writes ``(n_x, n_y, n_z, |grad c|)`` into ``out``.
@@ -126,9 +129,16 @@ def void_normals(ijk, rows, grid, origin, counts, offsets, dx, h, kernel, exteri
                     if g != REMOVED and g >= 0:
                         continue
             elif c < counts[2]:
+                if mirrored:  # the wall's image of the node (the face nodes lie on it)
+                    a = -a if a < 0 else (2 * (counts[0] - 1) - a if a >= counts[0] else a)
+                    b = -b if b < 0 else (2 * (counts[1] - 1) - b if b >= counts[1] else b)
                 if a < 0 or a >= counts[0] or b < 0 or b >= counts[1] or c < 0:
                     continue
-                if grid[a - origin[0], b - origin[1], c - origin[2]] != REMOVED:
+                ga = a - origin[0]
+                gb = b - origin[1]
+                if ga < 0 or ga >= grid.shape[0] or gb < 0 or gb >= grid.shape[1]:
+                    continue  # an image beyond this rank's nodes
+                if grid[ga, gb, c - origin[2]] != REMOVED:
                     continue
             o0 = offsets[q, 0] * dx
             o1 = offsets[q, 1] * dx
@@ -159,7 +169,7 @@ class VoidNormals:
     give the labels of those particles and the rows (indices into ``ijk``) to evaluate.
     """
 
-    def __init__(self, lattice, ijk, h, kernel_name, exterior=False):
+    def __init__(self, lattice, ijk, h, kernel_name, exterior=False, mirrored=False):
         self.ijk = np.ascontiguousarray(np.asarray(ijk).astype(np.int32))
         self.grid = LabelGrid(self.ijk)
         self.offsets = lattice_offsets(kernels.SUPPORT_FACTOR * h / lattice.dx)
@@ -168,6 +178,7 @@ class VoidNormals:
         self.h = h
         self.kernel = kernels.kernel_id(kernel_name)
         self.exterior = bool(exterior)
+        self.mirrored = bool(mirrored)
 
     def __call__(self, label, rows, changed=None, n_owned=0) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row
@@ -176,5 +187,5 @@ class VoidNormals:
         grid = self.grid.update(label, changed, n_owned)
         void_normals(self.ijk, np.asarray(rows, dtype=np.int64), grid,
                      self.grid.origin, self.counts, self.offsets, self.dx, self.h,
-                     self.kernel, self.exterior, out)
+                     self.kernel, self.exterior, out, self.mirrored)
         return out

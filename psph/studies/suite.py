@@ -35,6 +35,13 @@ def _cases():
         # 2.04); the face particle taking the flux gave 1.3e-2 and 4.8e-3 (order 1.4)
         ("flat_plate_erfc", "surface temperature, L2 over the rise",
          [(5e-6, 5e-3), (2.5e-6, 1.2e-3)], 1.8, lambda c, dx: v.flat_plate(c, dx)["l2"]),
+        # the plate's top 4 layers carved at set-up, its cut face's flux spread over the rows
+        # under it (numerics.cut_flux = "spread"): 1.51e-2, 3.92e-3, 9.91e-4 measured
+        # (orders 1.94, 1.98, one sign); into the exposed particle ("particle") it was
+        # 7.8e-2, 5.0e-2, 2.8e-2 (orders 0.6, 0.85)
+        ("flat_plate_cut_erfc", "cut face's temperature at 20 us, max",
+         [(5e-6, 4.5e-2), (2.5e-6, 1.2e-2), (1.25e-6, 3e-3)], 1.8,
+         lambda c, dx: v.flat_plate_cut(c, dx)["surface"]),
         # 5.19e-2, 9.68e-3, 1.79e-3 measured (orders 2.42, 2.44); in the face particle it
         # was 0.147, 0.069, 0.033 (order 1.1)
         ("gaussian_spot_semi_infinite", "peak temperature rise at 20 us",

@@ -179,6 +179,73 @@ def flat_face_normals(comm, dx=5e-6, method="void") -> np.ndarray:
     return effect.normal_z[inner]
 
 
+def carve(case, sim, inside, rebuild=True):
+    """Remove the particles ``inside`` (bool over the local particles, ghosts as their
+    owners mark them: a geometric test of the positions) at set-up with the removal
+    rule itself: their nearest neighbours become SURFACE, the labels go through the halo,
+    and (``rebuild``) every row is re-assembled over its live neighbours and re-coupled as
+    a step's removal would (collective). The sources are not refreshed."""
+    op = sim.operator
+    n = sim.particles.n_owned
+    affected = np.zeros(n, dtype=np.bool_)
+    mark_candidates(*op.columns(), np.arange(n), inside.astype(np.uint8),
+                    case.label, case.ijk, True, affected)
+    case.label[:n][inside[:n]] = labels.REMOVED
+    sim.halo.update(case.label)  # the ghosts' labels: candidates their owners opened
+    if rebuild:
+        alive = case.label != labels.REMOVED
+        case.rebuild_rows(np.arange(n), alive, cut=affected)
+        for hook in sim.relabelled:
+            hook()
+
+
+def cut_plate(comm, dx, layers=4, *overrides) -> tuple:
+    """``(config, case, simulation, z of the new top layer)``: the flat plate with its top
+    ``layers`` carved away at set-up and the beam's absorbers refreshed, its cut face's
+    flux spread (``numerics.cut_flux = "spread"``; collective)."""
+    cfg = config("flat_plate", f"domain.dx={dx}", "numerics.cut_flux=spread", *overrides)
+    case, sim = simulation(cfg, comm)
+    top = cfg.domain.lz - layers * dx
+    carve(case, sim, sim.particles.positions[:, 2] > top + 0.5 * dx)
+    sim.effects[0].refresh()
+    return cfg, case, sim, top
+
+
+def flat_plate_cut(comm, dx, layers=4, t_end=20e-6, *overrides) -> dict:
+    """The flat plate with its top ``layers`` carved away at set-up, under the uniform
+    flux, against the erfc solution from the cut face (a half spacing above the new top
+    layer, where its cells end). The beam meets particles the removal rule exposed, so
+    the flux goes through the cut face's spread (:mod:`psph.numerics.surface_spread`),
+    not the top face's images. ``surface``: the top layer's largest error relative to the
+    exact surface rise; ``l2`` over every live particle."""
+    cfg, case, sim, top = cut_plate(comm, dx, layers, f"time.end={t_end!r}", *overrides)
+    n = sim.particles.n_owned
+    laser = sim.effects[0]
+    result = base.execute(case, sim, keep_fields=True)
+    s = result["summary"]
+    spread = laser.cut_shares
+    scale = spread.scale[spread.spread[:n]] if spread is not None else np.zeros(0)
+    out = {"dx": dx, "steps": s["steps"], "residual": s["energy"]["relative_residual"],
+           "scale_min": comm.min(float(scale.min()) if scale.size else math.inf),
+           "scale_max": comm.max(float(scale.max()) if scale.size else -math.inf)}
+    if comm.is_root:
+        f = result["fields"]
+        z = f["position"][:, 2]
+        live = z < top + 0.5 * dx
+        face = top + 0.5 * dx
+        q = cfg.effects.laser.peak_intensity
+        exact = ierfc_solution(face - z[live], s["t_end"], q, cfg.material)
+        rise = ierfc_solution(np.zeros(1), s["t_end"], q, cfg.material)[0] \
+            - cfg.material.initial_temperature
+        e = (f["temperature"][live] - exact) / rise
+        layer = np.abs(z[live] - top) < 1e-3 * dx
+        energy_in = q * cfg.domain.lx * cfg.domain.ly * s["t_end"]
+        out.update(surface=float(np.abs(e[layer]).max()), surface_signed=float(e[layer].mean()),
+                   l2=float(math.sqrt(np.mean(e * e))),
+                   absorbed_error=abs(s["energy"]["absorbed"] - energy_in) / energy_in)
+    return comm.bcast(out)
+
+
 def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     """Normals on the wall of a cone-shaped hole (apex 10 um above the bottom, opening
     upwards) against the exact wall normal ``(-cos a r_hat, sin a)``.
@@ -197,15 +264,7 @@ def cone_normals(comm, half_angle_deg=45.0, dx=2.5e-6, method="void") -> dict:
     r = np.hypot(p[:, 0] - cx, p[:, 1] - cy)
     a = math.radians(half_angle_deg)
     inside = r < (p[:, 2] - 10e-6) * math.tan(a)
-    op = sim.operator
-    mark_candidates(*op.columns(), np.arange(n), inside.astype(np.uint8),
-                    case.label, case.ijk, True, np.zeros(n, dtype=np.bool_))
-    case.label[inside] = labels.REMOVED
-    sim.halo.update(case.label)  # the ghosts' labels: candidates their owners opened
-    if method == "labels":
-        alive = case.label != labels.REMOVED
-        op.rebuild_rows(np.arange(n), p, sim.particles.volume, alive,
-                        labels.is_surface(case.label[:n]))
+    carve(case, sim, inside, rebuild=method == "labels")
     effect.refresh()
     rows = effect.index
     wall = (r[rows] > 10e-6) & (r[rows] < 35e-6)

@@ -89,6 +89,7 @@ class Context:
     rebuild_rows: Callable
     state_change: Any = None  # the scene's StateChange effect (built first), or None
     face_spread: Any = None  # psph.numerics.face_images.FaceSpread of the top face, or None
+    cut_spread: bool = False  # spread the other absorbers' flux (psph.numerics.surface_spread)
     previous: Any = None  # the state of the owned particles at the start of the step
     conducted: Any = None  # the field conduction acts on, in the current rate evaluation
 

@@ -88,9 +88,12 @@ class Laser(Source):
         self.power = 0.0
         self.normal_z = np.zeros(0)
         self.void = VoidNormals(lattice, ctx.ijk, ctx.operator.h, ctx.kernel,
-                                ctx.workpiece.exterior_void)
-        self._normal_z = np.full(n, np.nan)
+                                ctx.workpiece.exterior_void,
+                                mirrored=ctx.operator.mirror is not None)
+        self._normal = np.full((n, 3), np.nan)
         self._tops = self._surface = None  # the absorbers' candidates, made at first use
+        self._tree = None  # the local particles' search tree, for the cut faces' spread
+        self.cut_shares = None  # psph.numerics.surface_spread.SurfaceSpread of the last refresh
         self.refresh()
 
     def state(self) -> dict:
@@ -155,14 +158,14 @@ class Laser(Source):
             rows = (self._surface.reset(label) if some is None
                     else self._surface.update(label, changed, some))
         if some is None:
-            self._normal_z = np.full(n, np.nan)
+            self._normal[:] = np.nan
         else:
-            self._normal_z[some] = np.nan
+            self._normal[some] = np.nan
             self.touched[some] = True
-        need = rows[np.isnan(self._normal_z[rows])]
+        need = rows[np.isnan(self._normal[rows, 2])]
         if need.size or some is not None:  # the void's label grid follows every change
-            self._normal_z[need] = self.normals(need, some)[:, 2]
-        nz = self._normal_z[rows]
+            self._normal[need] = self.normals(need, some)[:, :3]
+        nz = self._normal[rows, 2]
         keep = nz > 0.0
         rows, nz = rows[keep], nz[keep]
         factor = nz if self.params.normal_factor == "nz" else np.ones_like(nz)
@@ -176,22 +179,52 @@ class Laser(Source):
     def _deposit(self, rows, power):
         """``(targets, W)``: where the absorbers' ``power`` goes. Into the absorbers, or,
         with the top face's flux images (``context.face_spread``), an intact face
-        particle's power over the rows under it (collective then: the shares of a face
-        particle on the next rank are this rank's rows')."""
+        particle's power over the rows under it; with ``context.cut_spread``
+        (``numerics.cut_flux = "spread"``) every other absorber's (a cut face, a hole's
+        wall and bottom) over the rows nearest to it (:mod:`psph.numerics.surface_spread`).
+        Collective then: the shares of an absorber on the next rank are this rank's rows'."""
         ctx = self.context
-        spread = ctx.face_spread
-        if spread is None:
+        if ctx.face_spread is None and not ctx.cut_spread:
             return rows, power
         n = ctx.n_owned
         alive = ctx.label != labels.REMOVED
-        spreads = spread.intact(alive)[rows]
-        local = np.zeros(ctx.particles.n_local)
-        local[rows[spreads]] = power[spreads]
-        ctx.halo.update(local)
-        total = spread.deposit(local, n)
-        total[rows[~spreads]] += power[~spreads]
+        total = np.zeros(n)
+        alone = np.ones(rows.size, dtype=np.bool_)
+        intact = np.zeros(n, dtype=np.bool_)
+        if ctx.face_spread is not None:
+            intact = ctx.face_spread.intact(alive)
+            local = np.zeros(ctx.particles.n_local)
+            local[rows] = np.where(intact[rows], power, 0.0)
+            ctx.halo.update(local)
+            total += ctx.face_spread.deposit(local, n)
+            alone &= ~intact[rows]
+        if ctx.cut_spread:
+            cut = self._cut_spread(rows, intact, alive)
+            total += cut.deposit(ctx.comm, np.where(cut.spread[rows], power, 0.0))
+            alone &= ~cut.spread[rows]
+        total[rows[alone]] += power[alone]
         targets = np.flatnonzero(total != 0.0)
         return targets, total[targets]
+
+    def _cut_spread(self, rows, intact, alive):
+        """The spread of the absorbers off the intact face over the rows nearest to them
+        (collective): their tangent planes through the void normals, a half spacing out
+        (the lattice's cells end there) or on the box's top face."""
+        from psph.numerics import surface_spread
+        from scipy.spatial import cKDTree
+
+        ctx = self.context
+        p = ctx.particles
+        if self._tree is None:
+            self._tree = cKDTree(p.positions)
+        dx = ctx.lattice.dx
+        on_top = p.positions[rows, 2] >= ctx.lattice.hi[2] - 1e-9 * dx
+        offsets = np.where(on_top, 0.0, 0.5 * dx)
+        self.cut_shares = surface_spread.build(
+            ctx.operator, ctx.comm, p.positions, p.gid, p.volume, ctx.n_owned, alive, rows,
+            self._normal[rows], offsets, self.column_area[rows], taken=intact,
+            tree=self._tree)
+        return self.cut_shares
 
     def normals(self, rows, changed=None) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row

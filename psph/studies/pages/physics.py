@@ -4,11 +4,15 @@
     mpirun -n 2 .venv/bin/python -m psph verify --json docs/results/verify.json   # 2 min
     mpirun -n 2 .venv/bin/python studies/coupling_study.py                        # 25 min
     mpirun -n 2 .venv/bin/python studies/physics_study.py                         # 25 min
+    mpirun -n 2 .venv/bin/python studies/physics_study.py --models melt,vaporisation \
+        --set effects.removal.excess=neighbours --tag excess_neighbours \
+        --window-from docs/results/physics_convergence.csv                        # 15 min
     .venv/bin/python benchmarks/bench_physics.py --large                          # 10 min
     .venv/bin/python -m psph.studies.pages                                        # seconds
 
 Reads ``docs/results/{verify.json, coupling_spot.csv, coupling_energy.csv,
-physics_convergence.csv, physics_depth.csv, bench_physics.csv}`` and the material files
+physics_convergence.csv, physics_depth.csv, bench_physics.csv}`` (and
+``physics_convergence_excess_neighbours.csv`` where it was run) and the material files
 ``psph/materials/*.toml``; imports no MPI.
 """
 
@@ -245,6 +249,45 @@ def convergence_section():
     return out
 
 
+def excess_section():
+    """The removal excess passed down the beam column (``excess = "down"``, the main
+    study) against the neighbours' share (``physics_convergence_excess_neighbours.csv``,
+    ``--set effects.removal.excess=neighbours``, fitted over the same depths)."""
+    path = RESULTS / "physics_convergence_excess_neighbours.csv"
+    if not path.exists():
+        return []
+    down = {(r["model"], r["size"]): r for r in read_csv(RESULTS / "physics_convergence.csv")}
+    rows = read_csv(path)
+    out = ["### The removal excess: down the column or to the neighbours", "",
+           "A removed particle's excess enthalpy passed on along the beam (`excess = "
+           "\"down\"`, the default: the rows above) or in equal parts to its live nearest "
+           "neighbours (`\"neighbours\"`, sideways as much as ahead), the same runs "
+           "otherwise, the velocity fitted over the same depths (`studies/physics_study.py "
+           "--set effects.removal.excess=neighbours --tag excess_neighbours --window-from "
+           "docs/results/physics_convergence.csv`). The change is each velocity's against "
+           "the next coarser run's; the difference is the two velocities' over the "
+           "down run's.", "",
+           "| model | particles | dx (um) | velocity, down (m/s) | change | velocity, "
+           "neighbours (m/s) | change | difference | removed volume, down / neighbours (%) |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for model in dict.fromkeys(r["model"] for r in rows):
+        mine = sorted((r for r in rows if r["model"] == model), key=lambda r: -r["dx_um"])
+        previous = None
+        for r in mine:
+            d = down.get((model, r["size"]))
+            if d is None:
+                continue
+            vd, vn = d["velocity_m_s"], r["velocity_m_s"]
+            cd = (vd - previous[0]) / vd if previous else None
+            cn = (vn - previous[1]) / vn if previous else None
+            out.append(f"| {model} | {r['particles']:,} | {r['dx_um']:.3g} | {vd:.4f} | "
+                       f"{fmt(cd, '+.1%')} | {vn:.4f} | {fmt(cn, '+.1%')} | "
+                       f"{(vn - vd) / vd:+.1%} | {d['removed_volume_pct']:.2f} / "
+                       f"{r['removed_volume_pct']:.2f} |")
+            previous = (vd, vn)
+    return out + [""]
+
+
 def depth_figure(figures_dir=FIGURES):
     path = RESULTS / "physics_depth.csv"
     if not path.exists():
@@ -354,7 +397,7 @@ def page() -> str:
            "lists (do not edit by hand); the closed forms are in "
            "`../shared/docs/physics-next.md`.", ""]
     out += coupling_section() + MODELS.splitlines() + [""] + materials_section()
-    out += convergence_section() + verify_section() + cost_section()
+    out += convergence_section() + excess_section() + verify_section() + cost_section()
     return "\n".join(out) + "\n"
 
 
