@@ -212,3 +212,15 @@ def test_cone_normals_do_not_depend_on_the_rank_count(comm, method):
                                   or [np.zeros(0)]))
     solo = np.sort(cone_normals(comm.split(comm.rank), 45.0, method=method)["n_z"])
     assert comm.all(not comm.is_root or np.array_equal(many, solo))
+
+
+def test_a_sphere_under_the_beam_across_the_cut_matches_one_rank(comm):
+    """The sphere's pooled shares (every rank's rows, one pool) and its rows' feet on the
+    exact surface: the run on 2 ranks is one rank's, and its power is the beam's."""
+    from psph.studies import curved
+    from psph.studies.compare import compare_with_one_rank
+
+    report = compare_with_one_rank(curved.sphere_beam_config(5e-6), comm)
+    assert report["same_gid"] and report["same_labels"]
+    # the pool's sum is taken in another order across the cut: round-off only
+    assert report["max_relative_temperature_difference"] <= 1e-12

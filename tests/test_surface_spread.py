@@ -12,10 +12,13 @@ order (``psph verify``'s ``flat_plate_cut_erfc``).
 import numpy as np
 import pytest
 
+from pathlib import Path
+
 from psph.parallel.comm import world
 from psph.studies import verification as v
 
 SELF = world().split(world().rank)
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def exposed(dx=5e-6, *overrides):
@@ -81,13 +84,69 @@ def test_cut_plate_closes_its_ledger_and_is_near_the_closed_form():
     assert abs(r["scale_min"] - 1.0) < 1e-13 and abs(r["scale_max"] - 1.0) < 1e-13
 
 
-def test_a_part_refuses_the_cut_spread():
-    """A part's surface is its geometry, not the cells' ends: the key is refused, naming
-    the legal value."""
-    from dataclasses import replace
+def test_a_mesh_refuses_the_cut_spread():
+    """A mesh gives no exact depth below its surface: the key is refused, naming the legal
+    value (a part of primitives takes it)."""
+    import psph
 
+    blade = ROOT / "examples" / "parts" / "drill_blade.toml"
+    with pytest.raises(ValueError, match="numerics.cut_flux = 'spread'.*'particle'"):
+        psph.load(str(blade), ["numerics.cut_flux=spread"])
+
+
+@pytest.mark.parametrize("shape, point, depth", [
+    ("sphere", (0.0, 0.0, 0.5), 0.5), ("sphere", (0.0, 0.0, 1.5), -0.5),
+    ("cylinder", (0.0, 0.3, 0.0), 0.7), ("cylinder", (0.9, 0.0, 0.0), 0.1),
+    ("box", (0.2, 0.5, 0.5), 0.2)])
+def test_a_primitive_gives_its_exact_depth(shape, point, depth):
+    """The distance inside the surface (negative outside), exact where one face is
+    nearest: the sphere's and the cylinder's mantle (axis x, height 2: the caps 1 away)."""
+    from psph.geometry.primitives import Part
+
+    part = {"sphere": Part("sphere", centre=(0.0, 0.0, 0.0), radius=1.0),
+            "cylinder": Part("cylinder", centre=(0.0, 0.0, 0.0), radius=1.0, height=2.0,
+                             axis="x"),
+            "box": Part("box", lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0))}[shape]
+    assert part.depth(np.array([point]))[0] == pytest.approx(depth, abs=1e-15)
+
+
+def test_a_fold_of_primitives_gives_the_depth_of_its_surface():
+    """A box with a spherical pocket: the depth is the box's far from the pocket and the
+    distance to the pocket's wall next to it."""
+    from psph.geometry.primitives import Part
+    from psph.geometry.solid import Solid
+
+    solid = Solid.from_parts((Part("box", lo=(0.0, 0.0, 0.0), hi=(4.0, 4.0, 4.0)),
+                              Part("sphere", operation="difference", centre=(2.0, 2.0, 4.0),
+                                   radius=1.0)))
+    d = solid.depth(np.array([[0.5, 2.0, 2.0], [2.0, 2.0, 2.5], [2.0, 2.0, 3.5]]))
+    assert d == pytest.approx([0.5, 0.5, -0.5], abs=1e-15)
+
+
+def test_a_sphere_under_the_beam_follows_the_legendre_series():
+    """At dx = 5 um the cap's absorbers are within 5.25e-2 of the pole's rise of the series
+    (verify's coarsest row; the column's top particle taking its power is 0.50 off: the
+    test can fail), the pool of shares delivers the beam's power, and the ledger closes to
+    round-off."""
     from psph.studies import curved
 
-    cfg, _ = curved.flux_config(5e-6, "sphere")
-    with pytest.raises(ValueError, match="numerics.cut_flux = 'spread'.*'particle'"):
-        replace(cfg, numerics=replace(cfg.numerics, cut_flux="spread"))
+    r = curved.sphere_beam(SELF, 5e-6)
+    assert r["error"] < 0.08
+    assert r["power_error"] < 2e-5  # the shadow's area, 7.7e-6 measured
+    assert r["residual"] < 1e-13
+
+
+def test_the_legendre_series_keeps_the_mean_rise():
+    """The series' volume mean is ``3 I t / (4 rho c R)`` (its n = 0 term): 2.1e-7 measured
+    with 60 x 60 Gauss points, their error."""
+    from psph.studies import curved
+
+    m = v.config("laser_27k").material
+    R, intensity, t = 40e-6, 1e9, 18e-6
+    nodes, w = np.polynomial.legendre.leggauss(60)
+    x = 0.5 * (nodes + 1.0)
+    X, MU = np.meshgrid(x, nodes, indexing="ij")
+    rise = curved.sphere_beam_rise(X * R, MU, t, R, intensity, m)
+    mean = 1.5 * np.sum(0.5 * w[:, None] * w[None, :] * X**2 * rise)
+    exact = 3.0 * intensity * t / (4.0 * m.density * m.heat_capacity * R)
+    assert abs(mean / exact - 1.0) < 1e-6

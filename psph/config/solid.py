@@ -84,10 +84,11 @@ def check_numerics(domain, numerics) -> None:
     if numerics.volumes not in ("full", "own"):
         raise ValueError(f"a part ({what}) has no box cells: set numerics.volumes = 'full' "
                          f"or 'own' (got {numerics.volumes!r})")
-    if numerics.cut_flux != "particle":
-        raise ValueError(f"numerics.cut_flux = {numerics.cut_flux!r} places a cut's surface a "
-                         f"half spacing out, where a box's cells end; a part ({what}) has its "
-                         f"own surface: set numerics.cut_flux = 'particle'")
+    if numerics.cut_flux != "particle" and domain.mesh:
+        raise ValueError(f"numerics.cut_flux = {numerics.cut_flux!r} measures the depth below "
+                         f"a part's exact surface, which a mesh ({domain.mesh!r}) does not "
+                         f"give: set numerics.cut_flux = 'particle', or build the part from "
+                         f"primitives (domain.parts)")
     if numerics.volumes == "own" and domain.mesh:
         raise ValueError(f"numerics.volumes = 'own' (the part's volume in each boundary cell) "
                          f"needs a part made of primitives (domain.parts), not a mesh "

@@ -115,6 +115,19 @@ class Part:
         return ((q[:, 0] ** 2 + q[:, 1] ** 2 <= (self.radius + tolerance) ** 2)
                 & (np.abs(q[:, 2]) <= 0.5 * self.height + tolerance))
 
+    def depth(self, points) -> np.ndarray:
+        """The distance of ``points`` inside the surface (m; negative outside): exact inside
+        each shape (the nearest of its faces), and outside the sphere and the cylinder's
+        mantle."""
+        p = np.asarray(points, dtype=np.float64)
+        if self.shape == "box":
+            return np.minimum(p - np.asarray(self.lo), np.asarray(self.hi) - p).min(axis=1)
+        if self.shape == "sphere":
+            return self.radius - np.linalg.norm(p - np.asarray(self.centre), axis=1)
+        q = self._local(p)
+        return np.minimum(self.radius - np.hypot(q[:, 0], q[:, 1]),
+                          0.5 * self.height - np.abs(q[:, 2]))
+
     def corners(self) -> np.ndarray:
         """An outward triangulation of the surface, ``(m, 3, 3)`` corners."""
         if self.shape == "box":

@@ -120,6 +120,20 @@ class Solid:
             result |= hit
         return result
 
+    def depth(self, points) -> np.ndarray:
+        """The depth of world ``points`` below the surface of a part of primitives (m;
+        negative outside): the fold of the primitives' depths, the largest over the unions
+        and no deeper than the outside of a difference. Exact where one face is nearest;
+        a mesh has none (ValueError)."""
+        if not self.parts:
+            raise ValueError("a mesh part has no exact depth (only parts of primitives)")
+        body = self.to_body(points)
+        result = np.full(body.shape[0], -np.inf)
+        for p in self.parts:
+            d = p.depth(body)
+            result = np.maximum(result, d) if p.operation == "union" else np.minimum(result, -d)
+        return result
+
     def mask(self, lattice) -> np.ndarray:
         """A bool per node of ``lattice`` (gid order): inside the part."""
         return _mask(self, lattice)

@@ -1,5 +1,7 @@
-"""The closed-form checks of a curved part: a sphere cooling with its surface held, and a
-sphere or a cylinder taking a uniform beam (:func:`curved_flux`).
+"""The closed-form checks of a curved part: a sphere cooling with its surface held, a
+sphere or a cylinder taking a uniform beam (:func:`curved_flux`: its power and mean rise),
+and the sphere's temperature under the beam against a Legendre series
+(:func:`sphere_beam`, :func:`sphere_beam_rise`).
 
 A sphere of radius ``R`` at ``T_0`` has its surface held at ``T_s`` from ``t = 0``. With
 ``Fo = alpha t / R^2`` the centre's excess over the surface is
@@ -139,4 +141,118 @@ def _curved_flux(comm, dx: float, shape: str) -> dict:
         exact = p["I"] * shadow * s["t_end"] / (m.density * m.heat_capacity * volume)
         out.update(volume_error=abs(total - volume) / volume, rise=rise, exact_rise=exact,
                    rise_error=abs(rise - exact) / exact)
+    return comm.bcast(out)
+
+
+# --- the sphere's temperature under the beam: a Legendre series ---------------------------
+def _roots_of_derivative(n: int, upto: float) -> np.ndarray:
+    """The positive roots of ``j_n'(lambda)`` below ``upto``."""
+    from scipy.optimize import brentq
+    from scipy.special import spherical_jn
+
+    grid = np.linspace(1e-6, upto, int(upto * 40) + 2)
+    f = spherical_jn(n, grid, derivative=True)
+    change = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    return np.array([brentq(lambda x: spherical_jn(n, x, derivative=True), grid[i], grid[i + 1],
+                            xtol=1e-14) for i in change])
+
+
+def sphere_beam_rise(r, mu, t, R, intensity, material, harmonics=120, upto=60.0):
+    """``T - T_0`` in a sphere of radius ``R`` under a uniform vertical beam of
+    ``intensity`` (W/m^2, per projected area) from ``t = 0``, at radii ``r`` and
+    ``mu = cos(polar angle)``: the surface takes ``F(mu) = I max(mu, 0)`` per true area.
+
+    With ``F = sum a_n P_n``, ``a_n = (2n+1)/2 int_0^1 mu P_n dmu I``, every harmonic is a
+    quasi-steady part and a decaying one, ``x = r / R``, ``Fo = alpha t / R^2``:
+    ``n = 0``: ``a_0 (R / k) (3 Fo + x^2/2 - 3/10)`` (the mean rise ``3 I t / (4 rho c R)``);
+    ``n >= 1``: ``a_n R / (k n) x^n``; each minus its expansion at ``t = 0`` in the Neumann
+    modes ``j_n(lambda x)``, ``j_n'(lambda) = 0``, decaying as ``exp(-lambda^2 Fo)``. The
+    modes above ``upto`` (``exp(-upto^2 Fo)``) and the harmonics above ``harmonics`` (whose
+    quasi-steady parts fall as ``n^-2.5``) are left out."""
+    from scipy.special import eval_legendre, spherical_jn
+
+    k, alpha = material.conductivity, material.diffusivity
+    x = np.asarray(r, dtype=np.float64) / R
+    mu = np.asarray(mu, dtype=np.float64)
+    fourier = alpha * t / R**2
+    nodes, weights = np.polynomial.legendre.leggauss(400)
+    s, ws = 0.5 * (nodes + 1.0), 0.5 * weights  # on [0, 1], for mu and for x
+    out = np.zeros(np.broadcast(x, mu).shape)
+    for n in range(harmonics + 1):
+        a = (2 * n + 1) / 2.0 * np.sum(ws * s * eval_legendre(n, s)) * intensity
+        if a == 0.0:
+            continue
+        if n == 0:
+            steady = lambda y: a * R / k * (y * y / 2.0 - 0.3)
+            part = a * R / k * 3.0 * fourier + steady(x)
+        else:
+            steady = lambda y, n=n: a * R / (k * n) * y**n
+            part = steady(x)
+        for lam in _roots_of_derivative(n, upto):
+            mode = spherical_jn(n, lam * s)
+            b = -np.sum(ws * s * s * steady(s) * mode) / np.sum(ws * s * s * mode * mode)
+            part = part + b * spherical_jn(n, lam * x) * np.exp(-lam * lam * fourier)
+        out += part * eval_legendre(n, mu)
+    return out
+
+
+BEAM = {"R": 40e-6, "I": 1e9, "Fo": 0.0625, "offset_dx": (0.31, 0.17, 0.43), "cap_mu": 0.5}
+"""A sphere of radius ``R`` (its centre off the lattice by ``offset_dx`` spacings) under a
+uniform vertical beam of intensity ``I`` to ``Fo = alpha t / R^2``; the surface checked is
+the cap ``mu > cap_mu`` (clear of the rim, where the column model's staircase meets the
+beam's edge)."""
+
+
+def sphere_beam_config(dx: float, cut_flux: str = "spread"):
+    """The sphere of :data:`BEAM` under its beam: PSE in every row, the boundary cells'
+    own volumes, the flux spread over the rows under the surface (``cut_flux =
+    "spread"``) or put into the column's top particle (``"particle"``)."""
+    p = BEAM
+    r = p["R"]
+    centre = tuple(o * dx for o in p["offset_dx"])
+    cfg = config("laser_27k", "effects.laser.profile=uniform", "effects.laser.absorptivity=1.0",
+                 "effects.laser.normal_factor=none", "effects.laser.sampling=column",
+                 "numerics.scheme=PSE")
+    end = p["Fo"] * r * r / cfg.material.diffusivity
+    laser = replace(cfg.effects.laser, power=p["I"] * np.pi * cfg.effects.laser.beam_radius**2,
+                    end=end)
+    cfg = replace(cfg, domain=Domain(dx=dx, parts=(Part("sphere", centre=centre, radius=r),)),
+                  numerics=replace(cfg.numerics, walls="one_sided", volumes="own",
+                                   cut_flux=cut_flux),
+                  time=replace(cfg.time, end=end))
+    return only(cfg, laser=laser)
+
+
+def sphere_beam(comm, dx: float, cut_flux: str = "spread") -> dict:
+    """The temperature of the sphere's absorbers (the top particle of each beam column) on
+    the cap ``mu > cap_mu`` against :func:`sphere_beam_rise` at their own positions:
+    ``error``, the largest over the exact rise at the pole (collective)."""
+    p = BEAM
+    r = p["R"]
+    centre = tuple(o * dx for o in p["offset_dx"])
+    cfg = sphere_beam_config(dx, cut_flux)
+    result = base.run(cfg, comm, keep_fields=True)
+    s = result["summary"]
+    out = {"dx": dx, "residual": s["energy"]["relative_residual"], "steps": s["steps"],
+           "power_error": abs(s["beam"]["intact_face_W"] - p["I"] * np.pi * r * r)
+           / (p["I"] * np.pi * r * r)}
+    if comm.is_root:
+        f = result["fields"]
+        d = f["position"] - np.asarray(centre)
+        radius = np.linalg.norm(d, axis=1)
+        mu = d[:, 2] / np.maximum(radius, 1e-300)
+        # the top particle of each beam column (the absorbers), on the cap
+        column = np.round((f["position"][:, :2] - f["position"][:, :2].min(axis=0)) / dx)
+        key = column[:, 0] * 1e6 + column[:, 1]
+        order = np.lexsort((-f["position"][:, 2], key))
+        first = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+        outer = np.zeros(radius.size, dtype=np.bool_)
+        outer[first] = True
+        outer &= mu > p["cap_mu"]
+        m = cfg.material
+        exact = sphere_beam_rise(radius[outer], mu[outer], s["t_end"], r, p["I"], m)
+        pole = float(sphere_beam_rise(r, 1.0, s["t_end"], r, p["I"], m))
+        e = (f["temperature"][outer] - m.initial_temperature - exact) / pole
+        out.update(error=float(np.abs(e).max()), mean_error=float(e.mean()),
+                   count=int(outer.sum()))
     return comm.bcast(out)

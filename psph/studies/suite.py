@@ -97,6 +97,16 @@ def _cases():
          lambda c, dx: curved.curved_flux(c, dx, "sphere")["rise_error"]),
         ("curved_flux_cylinder_rise", "mean rise vs 2 I t / (pi rho c R)", [(5e-6, 3e-4)],
          None, lambda c, dx: curved.curved_flux(c, dx, "cylinder")["rise_error"]),
+        # the sphere (R = 40 um, centre off the lattice) under a uniform vertical beam to
+        # Fo = 0.0625, the absorbers on the cap mu > 0.5 against the Legendre series
+        # (curved.sphere_beam_rise), the flux spread at each row's foot (cut_flux = "spread"):
+        # 5.25e-2, 1.89e-2, 1.31e-2 of the pole's rise measured; no order is claimed (the
+        # rows' first moments miss the surface's area by an orientation-dependent 4 to 9%,
+        # restored in total, not in place). The column's top particle taking its power
+        # gave 0.50, 0.29, 0.15
+        ("curved_flux_sphere_temperature", "cap's absorbers vs Legendre series, max",
+         [(5e-6, 0.12), (2.5e-6, 5e-2), (1.25e-6, 3.5e-2)], None,
+         lambda c, dx: curved.sphere_beam(c, dx)["error"]),
         # the closed form held at the particles: 1.14e-6 and 1.17e-6 measured, the floor of
         # the Kirchhoff map's chords (psph.physics.thermo.SUBDIVISIONS), not of the scheme
         ("conductivity_slab_kT", "steady T(z), max over T_1 - T_0",

@@ -208,8 +208,9 @@ class Laser(Source):
 
     def _cut_spread(self, rows, intact, alive):
         """The spread of the absorbers off the intact face over the rows nearest to them
-        (collective): their tangent planes through the void normals, a half spacing out
-        (the lattice's cells end there) or on the box's top face."""
+        (collective): the depth below their tangent planes through the void normals, a half
+        spacing out (the lattice's cells end there) or on the box's top face; on a part of
+        primitives, the depth below its exact surface."""
         from psph.numerics import surface_spread
         from scipy.spatial import cKDTree
 
@@ -223,8 +224,26 @@ class Laser(Source):
         self.cut_shares = surface_spread.build(
             ctx.operator, ctx.comm, p.positions, p.gid, p.volume, ctx.n_owned, alive, rows,
             self._normal[rows], offsets, self.column_area[rows], taken=intact,
-            tree=self._tree)
+            tree=self._tree, surface=self._foot if ctx.workpiece.solid else None,
+            exact=~self.touched[rows])
         return self.cut_shares
+
+    def _foot(self, points) -> tuple:
+        """``(depth, outward normal, flux)`` at the foot of each point's perpendicular on a
+        part's exact surface: the beam's flux per true area there (W/m^2) is the profile
+        times ``n_z`` (the flux is per projected area), twice with ``normal_factor =
+        "nz"``, and 0 where the surface faces away from the beam."""
+        part = self.context.workpiece.part
+        depth = part.depth(points)
+        step = 1e-3 * self.context.lattice.dx
+        grad = np.stack([(part.depth(points + step * e) - part.depth(points - step * e))
+                         / (2.0 * step) for e in np.eye(3)], axis=1)
+        normal = -grad / np.maximum(np.linalg.norm(grad, axis=1), 1e-300)[:, None]
+        nz = normal[:, 2]
+        flux = self.intensity(points + depth[:, None] * normal) * nz
+        if self.params.normal_factor == "nz":
+            flux *= nz
+        return depth, normal, np.where(nz > 0.0, flux, 0.0)
 
     def normals(self, rows, changed=None) -> np.ndarray:
         """``(len(rows), 4)``: outward unit normal and ``|grad c|`` of each row
