@@ -58,6 +58,39 @@ def test_each_cut_absorber_gives_exactly_its_power(scheme):
     assert abs(taken.sum() - power.sum()) <= 1e-14 * power.sum()
 
 
+def test_an_absorbers_power_lands_under_it():
+    """A unit power on one absorber reaches only rows within a support (2h) of it: the
+    shared list's order maps every absorber's power to its own rows (a wrong permutation
+    sent it 25 dx away)."""
+    sim, laser, rows = exposed()
+    spread = laser.cut_shares
+    p = sim.particles.positions
+    support = 2.0 * sim.operator.h
+    for k in (0, 7, 12, 24):
+        power = np.zeros(rows.size)
+        power[k] = 1.0
+        taken = spread.deposit(SELF, power)
+        assert taken.sum() == pytest.approx(1.0, abs=1e-14)
+        reach = np.linalg.norm(p[np.flatnonzero(taken)] - p[rows[k]], axis=1)
+        assert reach.max() < support
+
+
+def test_a_pocket_in_the_face_deposits_the_beams_power():
+    """The top face's images and the cut's spread together: a pocket of 2 x 2 columns, 2
+    layers deep, in the middle of the plate; the rows take exactly the absorbers' power."""
+    cfg, case, sim, top = v.cut_plate(SELF, 2.5e-6, 0)
+    p = sim.particles.positions
+    middle = (np.abs(p[:, 0] - 10e-6) < 2.6e-6) & (np.abs(p[:, 1] - 10e-6) < 2.6e-6)
+    v.carve(case, sim, middle & (p[:, 2] > cfg.domain.lz - 1.6 * 2.5e-6))
+    laser = sim.effects[0]
+    laser.refresh()
+    rows = laser.index
+    factor = laser.normal_z if laser.params.normal_factor == "nz" else 1.0
+    incident = float(np.sum(factor * laser.column_intensity[rows] * laser.column_area[rows]))
+    assert sim.context.face_spread is not None and laser.cut_shares.spread[rows].any()
+    assert laser.power == pytest.approx(incident, rel=1e-13)
+
+
 def test_the_shares_reference_is_the_area_where_the_scheme_is_conservative():
     """``sum V_i (L phi)_i^+`` is each absorber's area to round-off with PSE in every row
     (conservative and exact for linear fields: measured 5e-15 at most), so the normalisation
@@ -99,28 +132,15 @@ def test_a_mesh_refuses_the_cut_spread():
     ("cylinder", (0.0, 0.3, 0.0), 0.7), ("cylinder", (0.9, 0.0, 0.0), 0.1),
     ("box", (0.2, 0.5, 0.5), 0.2)])
 def test_a_primitive_gives_its_exact_depth(shape, point, depth):
-    """The distance inside the surface (negative outside), exact where one face is
-    nearest: the sphere's and the cylinder's mantle (axis x, height 2: the caps 1 away)."""
+    """The distance inside the nearest face: the sphere's, the cylinder's mantle (axis x,
+    height 2: the caps 1 away) and the box's; negative outside the sphere."""
     from psph.geometry.primitives import Part
 
     part = {"sphere": Part("sphere", centre=(0.0, 0.0, 0.0), radius=1.0),
             "cylinder": Part("cylinder", centre=(0.0, 0.0, 0.0), radius=1.0, height=2.0,
                              axis="x"),
             "box": Part("box", lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0))}[shape]
-    assert part.depth(np.array([point]))[0] == pytest.approx(depth, abs=1e-15)
-
-
-def test_a_fold_of_primitives_gives_the_depth_of_its_surface():
-    """A box with a spherical pocket: the depth is the box's far from the pocket and the
-    distance to the pocket's wall next to it."""
-    from psph.geometry.primitives import Part
-    from psph.geometry.solid import Solid
-
-    solid = Solid.from_parts((Part("box", lo=(0.0, 0.0, 0.0), hi=(4.0, 4.0, 4.0)),
-                              Part("sphere", operation="difference", centre=(2.0, 2.0, 4.0),
-                                   radius=1.0)))
-    d = solid.depth(np.array([[0.5, 2.0, 2.0], [2.0, 2.0, 2.5], [2.0, 2.0, 3.5]]))
-    assert d == pytest.approx([0.5, 0.5, -0.5], abs=1e-15)
+    assert part.faces(np.array([point]))[0].min(axis=0)[0] == pytest.approx(depth, abs=1e-15)
 
 
 def test_a_sphere_under_the_beam_follows_the_legendre_series():
@@ -150,3 +170,50 @@ def test_the_legendre_series_keeps_the_mean_rise():
     mean = 1.5 * np.sum(0.5 * w[:, None] * w[None, :] * X**2 * rise)
     exact = 3.0 * intensity * t / (4.0 * m.density * m.heat_capacity * R)
     assert abs(mean / exact - 1.0) < 1e-6
+
+
+def test_the_legendre_series_takes_the_beams_flux_at_the_surface():
+    """``k dT/dr = I max(mu, 0)`` at ``r = R``, the boundary condition every harmonic and
+    mode must meet: 4e-5 of ``I`` measured at 120 harmonics (the truncation, from the kink
+    at the rim), by central differences of 1e-4 R."""
+    from psph.studies import curved
+
+    m = v.config("laser_27k").material
+    R, intensity, t = 40e-6, 1e9, 18e-6
+    mu = np.array([0.95, 0.7, 0.4, -0.5])
+    d = 1e-4 * R
+    slope = (curved.sphere_beam_rise(R + d, mu, t, R, intensity, m)
+             - curved.sphere_beam_rise(R - d, mu, t, R, intensity, m)) / (2.0 * d)
+    assert np.abs(m.conductivity * slope / intensity - np.maximum(mu, 0.0)).max() < 1.5e-4
+
+
+def test_a_row_by_a_holes_rim_takes_the_lit_top_face():
+    """A box with a vertical hole: a point 0.5 under the top face and 0.2 from the hole's
+    wall takes the top face (depth 0.5, normal up), not the nearer wall the vertical beam
+    does not reach; halfway down the wall, the top face still (the hole's bottom, lit
+    too, lies below it)."""
+    from psph.geometry.primitives import Part
+    from psph.geometry.solid import Solid
+
+    solid = Solid.from_parts((Part("box", lo=(0.0, 0.0, 0.0), hi=(4.0, 4.0, 4.0)),
+                              Part("cylinder", operation="difference", centre=(2.0, 2.0, 3.0),
+                                   radius=1.0, height=2.0)))
+    depth, normal = solid.lit_foot(np.array([[3.2, 2.0, 3.5]]), (0.0, 0.0, 1.0))
+    assert depth[0] == pytest.approx(0.5, abs=1e-12)
+    assert np.abs(normal[0] - [0.0, 0.0, 1.0]).max() < 1e-12
+    depth, normal = solid.lit_foot(np.array([[3.2, 2.0, 2.5]]), (0.0, 0.0, 1.0))
+    assert depth[0] == pytest.approx(1.5, abs=1e-12)
+    # the beam's source below: the nearest face that faces down, the box's bottom
+    depth, normal = solid.lit_foot(np.array([[3.2, 2.0, 2.5]]), (0.0, 0.0, -1.0))
+    assert depth[0] == pytest.approx(2.5, abs=1e-12) and normal[0, 2] == -1.0
+
+
+def test_the_columns_by_a_holes_rim_keep_most_of_their_power():
+    """The predrilled part with the spread: the columns within 6 um of the rim take 68 to
+    106% of their power (the single tangent plane misses the corner's second face), those
+    20 um and more away 98 to 102% (measured); the bounds allow a few points more."""
+    from psph.studies import curved
+
+    bands = curved.rim_shares(SELF)
+    assert bands[0]["columns"] > 5 and 0.6 < bands[0]["min"] and bands[0]["max"] < 1.15
+    assert 0.96 < bands[-1]["min"] and bands[-1]["max"] < 1.04

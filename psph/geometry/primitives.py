@@ -115,18 +115,36 @@ class Part:
         return ((q[:, 0] ** 2 + q[:, 1] ** 2 <= (self.radius + tolerance) ** 2)
                 & (np.abs(q[:, 2]) <= 0.5 * self.height + tolerance))
 
-    def depth(self, points) -> np.ndarray:
-        """The distance of ``points`` inside the surface (m; negative outside): exact inside
-        each shape (the nearest of its faces), and outside the sphere and the cylinder's
-        mantle."""
+    def faces(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """``(depth, normal)``: the distance of ``points`` inside each face's surface
+        (``(faces, m)``; a plane, the sphere, the cylinder's mantle) and the outward unit
+        normal at its foot (``(faces, m, 3)``)."""
         p = np.asarray(points, dtype=np.float64)
+        m = p.shape[0]
         if self.shape == "box":
-            return np.minimum(p - np.asarray(self.lo), np.asarray(self.hi) - p).min(axis=1)
+            depth, normal = [], []
+            for axis in range(3):
+                for side, bound in ((-1.0, self.lo[axis]), (1.0, self.hi[axis])):
+                    depth.append(side * (bound - p[:, axis]))
+                    n = np.zeros((m, 3))
+                    n[:, axis] = side
+                    normal.append(n)
+            return np.array(depth), np.array(normal)
         if self.shape == "sphere":
-            return self.radius - np.linalg.norm(p - np.asarray(self.centre), axis=1)
+            d = p - np.asarray(self.centre)
+            r = np.maximum(np.linalg.norm(d, axis=1), 1e-300)
+            return (self.radius - r)[None], (d / r[:, None])[None]
         q = self._local(p)
-        return np.minimum(self.radius - np.hypot(q[:, 0], q[:, 1]),
-                          0.5 * self.height - np.abs(q[:, 2]))
+        rho = np.maximum(np.hypot(q[:, 0], q[:, 1]), 1e-300)
+        a = AXES.index(self.axis)
+        mantle = np.zeros((m, 3))
+        mantle[:, (a + 1) % 3] = q[:, 0] / rho
+        mantle[:, (a + 2) % 3] = q[:, 1] / rho
+        top, bottom = np.zeros((m, 3)), np.zeros((m, 3))
+        top[:, a], bottom[:, a] = 1.0, -1.0
+        half = 0.5 * self.height
+        return (np.array([self.radius - rho, half - q[:, 2], half + q[:, 2]]),
+                np.array([mantle, top, bottom]))
 
     def corners(self) -> np.ndarray:
         """An outward triangulation of the surface, ``(m, 3, 3)`` corners."""

@@ -120,19 +120,31 @@ class Solid:
             result |= hit
         return result
 
-    def depth(self, points) -> np.ndarray:
-        """The depth of world ``points`` below the surface of a part of primitives (m;
-        negative outside): the fold of the primitives' depths, the largest over the unions
-        and no deeper than the outside of a difference. Exact where one face is nearest;
-        a mesh has none (ValueError)."""
+    def lit_foot(self, points, towards) -> tuple[np.ndarray, np.ndarray]:
+        """``(depth, normal)`` of world ``points`` below the nearest face of a part of
+        primitives that faces ``towards`` (a unit vector: the beam's source; its outward
+        normal ``n`` has ``n . towards > 0``), and that face's outward normal at the foot:
+        a row under the lit top face next to an edge takes the top face, not the nearer
+        side face or hole wall that the beam does not reach. Where no face is lit, the
+        nearest face (its ``n . towards <= 0``)."""
         if not self.parts:
-            raise ValueError("a mesh part has no exact depth (only parts of primitives)")
+            raise ValueError("a mesh part has no exact faces (only parts of primitives)")
         body = self.to_body(points)
-        result = np.full(body.shape[0], -np.inf)
+        depths, normals = [], []
         for p in self.parts:
-            d = p.depth(body)
-            result = np.maximum(result, d) if p.operation == "union" else np.minimum(result, -d)
-        return result
+            d, n = p.faces(body)
+            sign = 1.0 if p.operation == "union" else -1.0
+            depths.append(sign * d)
+            normals.append(sign * n)
+        depth = np.concatenate(depths)
+        normal = np.concatenate(normals) @ self.rotate.T  # to the world's axes
+        lit = np.einsum("fmi,i->fm", normal, np.asarray(towards, dtype=np.float64)) > 0.0
+        near = np.where(depth >= 0.0, depth, np.inf)
+        choice = np.argmin(np.where(lit, near, np.inf), axis=0)
+        none = ~np.any(lit & np.isfinite(near), axis=0)
+        choice[none] = np.argmin(near[:, none], axis=0)
+        m = np.arange(depth.shape[1])
+        return depth[choice, m], normal[choice, m]
 
     def mask(self, lattice) -> np.ndarray:
         """A bool per node of ``lattice`` (gid order): inside the part."""

@@ -8,7 +8,7 @@ to it are truncated (their supports end at the surface). The same consistency is
 them through the source instead of through images: a flux ``q`` into the surface, with the
 profile ``T = T_s - (q / k) phi`` just under it (``phi`` the depth below the surface, the
 exact solution's first-order part), must be an equilibrium of the discrete equations near
-the surface, ``k L T + s = 0`` row by row. So row ``i`` takes the source
+the surface, ``k (L T)_i + s_i / V_i = 0`` row by row. So row ``i`` takes the source
 
     ``s_i = q_i V_i G_i``,  ``G_i = (L phi_i)_i = -n_i . (L x)_i``,
 
@@ -30,7 +30,13 @@ the source; each has its nearest absorber ``c``:
   spacing off.
 
 Each share set sums to one, so the rows take exactly the absorbers' power (the ledger
-closes to round-off). The operator is not changed, so neither is its spectrum.
+closes to round-off). The row-by-row equilibrium holds where ``G_i >= 0`` (the rows with
+``G_i < 0`` take nothing) and the normalisation is 1; elsewhere the shares are the
+nearest consistent distribution of the power that must enter (the normalisation is
+reported). Only the rows under the surface (depth 0 to ``2h`` below their plane) take a
+share. At a part's edge a row takes the nearest face that the beam reaches
+(:meth:`psph.geometry.solid.Solid.lit_foot`), so the rows under the lit face next to a
+hole's rim keep their flux. The operator is not changed, so neither is its spectrum.
 
 Under MPI the surface is shared: it is small (``O(N^(2/3))`` absorbers), so every rank
 gathers every absorber's plane, in the order of their global ids, and finds each of its
@@ -119,8 +125,9 @@ def build(op, comm, positions, gid, volume, n_owned, alive, absorbers, normals, 
                 exact_near = every[c, 9] == 1.0
                 if np.any(exact_near):
                     depth[exact_near] = surface(positions[near[exact_near]])[0]
-            row = near[depth < support]
-            c = c[depth < support]
+            under = (depth >= 0.0) & (depth < support)  # the rows under the surface
+            row = near[under]
+            c = c[under]
     keep = every[c, 8] == 1.0
     row, c = row[keep], c[keep]
     normal = every[c, 4:7]

@@ -21,6 +21,7 @@ instead, a layer about ``0.44 dx`` inside ``R``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -157,7 +158,7 @@ def _roots_of_derivative(n: int, upto: float) -> np.ndarray:
                             xtol=1e-14) for i in change])
 
 
-def sphere_beam_rise(r, mu, t, R, intensity, material, harmonics=120, upto=60.0):
+def sphere_beam_rise(r, mu, t, R, intensity, material, harmonics=120, upto=None):
     """``T - T_0`` in a sphere of radius ``R`` under a uniform vertical beam of
     ``intensity`` (W/m^2, per projected area) from ``t = 0``, at radii ``r`` and
     ``mu = cos(polar angle)``: the surface takes ``F(mu) = I max(mu, 0)`` per true area.
@@ -167,7 +168,8 @@ def sphere_beam_rise(r, mu, t, R, intensity, material, harmonics=120, upto=60.0)
     ``n = 0``: ``a_0 (R / k) (3 Fo + x^2/2 - 3/10)`` (the mean rise ``3 I t / (4 rho c R)``);
     ``n >= 1``: ``a_n R / (k n) x^n``; each minus its expansion at ``t = 0`` in the Neumann
     modes ``j_n(lambda x)``, ``j_n'(lambda) = 0``, decaying as ``exp(-lambda^2 Fo)``. The
-    modes above ``upto`` (``exp(-upto^2 Fo)``) and the harmonics above ``harmonics`` (whose
+    modes above ``upto`` (``exp(-upto^2 Fo)``; by default ``max(60, 6 / sqrt(Fo))``, so
+    that they are below ``exp(-36)``) and the harmonics above ``harmonics`` (whose
     quasi-steady parts fall as ``n^-2.5``) are left out."""
     from scipy.special import eval_legendre, spherical_jn
 
@@ -175,6 +177,8 @@ def sphere_beam_rise(r, mu, t, R, intensity, material, harmonics=120, upto=60.0)
     x = np.asarray(r, dtype=np.float64) / R
     mu = np.asarray(mu, dtype=np.float64)
     fourier = alpha * t / R**2
+    if upto is None:
+        upto = max(60.0, 6.0 / math.sqrt(fourier))
     nodes, weights = np.polynomial.legendre.leggauss(400)
     s, ws = 0.5 * (nodes + 1.0), 0.5 * weights  # on [0, 1], for mu and for x
     out = np.zeros(np.broadcast(x, mu).shape)
@@ -256,3 +260,45 @@ def sphere_beam(comm, dx: float, cut_flux: str = "spread") -> dict:
         out.update(error=float(np.abs(e).max()), mean_error=float(e.mean()),
                    count=int(outer.sum()))
     return comm.bcast(out)
+
+
+def rim_shares(comm, bands=(0.0, 6e-6, 12e-6, 20e-6, 40e-6)) -> list[dict]:
+    """What the beam's columns take near a hole's rim with the spread at set-up: the
+    predrilled part (``examples/parts/predrilled.toml``, a hole of 20 um radius at
+    (50, 140) um), each column's deposited power (its rows') over its incident power, by
+    the column's distance beyond the rim (``bands``, m); the columns carrying over 5% of
+    the largest (collective; every rank gets the rows)."""
+    from psph.config import scene
+    from psph.studies.results import CHECKOUT
+
+    cfg = scene.load(str(CHECKOUT / "examples" / "parts" / "predrilled.toml"),
+                     ['output.dir=""', "numerics.cut_flux=spread"]).config
+    case, sim = base.prepare(cfg, comm)
+    laser = sim.effects[0]
+    p = sim.particles.positions
+    n = sim.particles.n_owned
+    dx = cfg.domain.dx
+    taken = np.zeros(n)
+    taken[laser.targets] = laser.rate * sim.context.heat_capacity[laser.targets]
+    rows = laser.index
+    incident = laser.column_intensity[rows] * laser.column_area[rows]
+    gather = comm.allgather((np.round(p[:n, :2] / dx).astype(np.int64), taken,
+                             np.round(p[rows, :2] / dx).astype(np.int64), incident,
+                             p[rows, :2]))
+    cells = np.concatenate([g[0] for g in gather])
+    key = cells[:, 0] * 100000 + cells[:, 1]
+    deposited = {}
+    for k, w in zip(key, np.concatenate([g[1] for g in gather])):
+        deposited[k] = deposited.get(k, 0.0) + w
+    tops = np.concatenate([g[2] for g in gather])
+    power = np.concatenate([g[3] for g in gather])
+    xy = np.concatenate([g[4] for g in gather])
+    ratio = np.array([deposited.get(a * 100000 + b, 0.0) for a, b in tops]) / power
+    beyond = np.hypot(xy[:, 0] - 50e-6, xy[:, 1] - 140e-6) - 20e-6
+    out = []
+    for lo, hi in zip(bands[:-1], bands[1:]):
+        s = (beyond >= lo) & (beyond < hi) & (power > 0.05 * power.max())
+        out.append({"from": lo, "to": hi, "columns": int(s.sum()),
+                    "median": float(np.median(ratio[s])), "min": float(ratio[s].min()),
+                    "max": float(ratio[s].max())})
+    return out

@@ -28,6 +28,7 @@ def _cases():
     """``(case, quantity, [(dx, tolerance)], least order or None, run(comm, dx) -> error)``."""
     from psph.studies import closed_forms as cf
     from psph.studies import curved
+    from psph.studies import optics_cases as oc
     from psph.studies import verification as v
 
     return [
@@ -105,8 +106,12 @@ def _cases():
         # restored in total, not in place). The column's top particle taking its power
         # gave 0.50, 0.29, 0.15
         ("curved_flux_sphere_temperature", "cap's absorbers vs Legendre series, max",
-         [(5e-6, 0.12), (2.5e-6, 5e-2), (1.25e-6, 3.5e-2)], None,
+         [(5e-6, 0.12), (2.5e-6, 4e-2), (1.25e-6, 2e-2)], None,
          lambda c, dx: curved.sphere_beam(c, dx)["error"]),
+        # the complex-arithmetic Fresnel absorptivity against the real-arithmetic closed form
+        # over 0 to 89 degrees and four indices: 1.1e-15 measured (round-off; no dx)
+        ("fresnel", "unpolarised absorptivity, 0 to 89 degrees", [(5e-6, 1e-14)], None,
+         lambda c, dx: oc.fresnel()["error"]),
         # the closed form held at the particles: 1.14e-6 and 1.17e-6 measured, the floor of
         # the Kirchhoff map's chords (psph.physics.thermo.SUBDIVISIONS), not of the scheme
         ("conductivity_slab_kT", "steady T(z), max over T_1 - T_0",

@@ -229,16 +229,12 @@ class Laser(Source):
         return self.cut_shares
 
     def _foot(self, points) -> tuple:
-        """``(depth, outward normal, flux)`` at the foot of each point's perpendicular on a
-        part's exact surface: the beam's flux per true area there (W/m^2) is the profile
-        times ``n_z`` (the flux is per projected area), twice with ``normal_factor =
-        "nz"``, and 0 where the surface faces away from the beam."""
-        part = self.context.workpiece.part
-        depth = part.depth(points)
-        step = 1e-3 * self.context.lattice.dx
-        grad = np.stack([(part.depth(points + step * e) - part.depth(points - step * e))
-                         / (2.0 * step) for e in np.eye(3)], axis=1)
-        normal = -grad / np.maximum(np.linalg.norm(grad, axis=1), 1e-300)[:, None]
+        """``(depth, outward normal, flux)`` at the foot of each point's perpendicular on the
+        nearest face of a part's exact surface that faces the beam
+        (:meth:`psph.geometry.solid.Solid.lit_foot`): the beam's flux per true area there
+        (W/m^2) is the profile times ``n_z`` (the flux is per projected area), twice with
+        ``normal_factor = "nz"``, and 0 where no face is lit."""
+        depth, normal = self.context.workpiece.part.lit_foot(points, (0.0, 0.0, 1.0))
         nz = normal[:, 2]
         flux = self.intensity(points + depth[:, None] * normal) * nz
         if self.params.normal_factor == "nz":

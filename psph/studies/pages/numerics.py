@@ -114,9 +114,14 @@ def held_spectra(results) -> dict[str, str]:
     """The largest real part over the radius with the held face's even and odd images,
     over every scheme, kernel and h (``held_spectra.csv``)."""
     rows = read_csv(results / "held_spectra.csv")
-    return {"held_even": span_of([r["even_max_re"] for r in rows], lambda v: sci(v)),
-            "held_odd": span_of([r["odd_max_re"] for r in rows], lambda v: sci(v)),
-            "held_configs": str(len(rows))}
+    out = {"held_even": span_of([r["even_max_re"] for r in rows], lambda v: sci(v)),
+           "held_odd": span_of([r["odd_max_re"] for r in rows], lambda v: sci(v)),
+           "held_configs": str(len(rows))}
+    if rows and "long_max" in rows[0]:  # the long runs of the odd operators
+        out.update(held_long_steps=span_of([r["long_steps"] for r in rows], lambda v: f"{int(v):,}"),
+                   held_long_max=f"{max(r['long_max'] for r in rows):.15g}",
+                   held_long_end=span_of([r["long_end"] for r in rows], lambda v: sci(v)))
+    return out
 
 
 def prose(results=RESULTS) -> dict[str, str]:
