@@ -115,9 +115,9 @@ def build(op, comm, positions, gid, volume, n_owned, alive, absorbers, normals, 
         hi = positions.max(axis=0) + 2.0 * support
         close = np.flatnonzero(np.all((every[:, 1:4] >= lo) & (every[:, 1:4] <= hi), axis=1))
         if close.size:
-            near = np.unique(np.concatenate(
-                [np.asarray(f, np.int64) for f in
-                 tree.query_ball_point(every[close, 1:4], 1.25 * support)]))
+            pairs = cKDTree(every[close, 1:4]).sparse_distance_matrix(
+                tree, 1.25 * support, output_type="ndarray")
+            near = np.unique(pairs["j"]).astype(np.int64)
             near = near[(near < n_owned) & alive[near]]
             _, c = cKDTree(every[:, 1:4]).query(positions[near])
             depth = every[c, 7] - np.einsum("ij,ij->i", positions[near], every[c, 4:7])
