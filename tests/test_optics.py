@@ -16,7 +16,7 @@ from psph.studies import optics_cases
 
 
 def test_the_absorptivity_is_the_closed_form_from_0_to_89_degrees():
-    # 1.1e-15 measured over four indices, 90 angles: round-off of the two algebras
+    # 7.8e-16 measured over four indices, 90 angles: round-off of the two algebras
     r = optics_cases.fresnel()
     assert r["error"] < 1e-14
 

@@ -36,6 +36,8 @@ import numpy as np
 from numba import njit
 from scipy.special import erf
 
+from psph.physics.optics import absorptivity_at
+
 LEDGER = ("emitted", "absorbed", "escaped", "cut_off")
 
 
@@ -80,18 +82,6 @@ def gaussian_bundle(direction, aim, beam_radius, peak, spacing, start_height,
     origins = points + back[:, None] * d
     keep = power > 0.0
     return Bundle(origins[keep], d, power[keep])
-
-
-@njit(cache=True)
-def _fresnel(c, n, kappa):
-    """Unpolarised Fresnel absorptivity at ``cos th = c`` (complex index ``n + i kappa``)."""
-    index2 = complex(n, kappa) ** 2
-    root = (index2 - (1.0 - c * c)) ** 0.5
-    if root.real < 0.0:
-        root = -root
-    r_s = (c - root) / (c + root)
-    r_p = (index2 * c - root) / (index2 * c + root)
-    return 1.0 - 0.5 * (abs(r_s) ** 2 + abs(r_p) ** 2)
 
 
 @njit(cache=True)
@@ -160,12 +150,12 @@ def trace(origins, direction, power, solid, index, normals, lo, hi, dx, absorpti
                 x = (p[a] + t0 * d[a] - lo[a]) / dx + 0.5
                 c = int(math.floor(x))
                 cell[a] = min(max(c, 0), counts[a] - 1)
-            entering = t_in > 0.0
+            at_entry = t_in > 0.0 and solid[cell[0], cell[1], cell[2]] != 0
             hit = -1
             crossed = axis
             crossed_side = side
             t_hit = t0
-            if entering and solid[cell[0], cell[1], cell[2]]:
+            if at_entry:  # through a face of the box
                 hit = index[cell[0], cell[1], cell[2]]
             else:
                 # march from cell to cell inside the box
@@ -205,25 +195,19 @@ def trace(origins, direction, power, solid, index, normals, lo, hi, dx, absorpti
             if hit < 0:
                 escaped += left
                 break
-            # the normal at the hit
+            # the normal at the hit: the crossed face's on entry, where none is known, or
+            # where the particle's would face along the ray; the particle's otherwise
+            cell_face = (at_entry or math.isnan(normals[hit, 0])
+                         or normals[hit, 0] * d[0] + normals[hit, 1] * d[1]
+                         + normals[hit, 2] * d[2] >= 0.0)
             for a in range(3):
-                normal[a] = 0.0
-            face = True
-            if not entering or t_hit > t0:
-                face = False
-            if not face and not math.isnan(normals[hit, 0]):
-                for a in range(3):
-                    normal[a] = normals[hit, a]
-                if normal[0] * d[0] + normal[1] * d[1] + normal[2] * d[2] >= 0.0:
-                    face = True
-            if face or math.isnan(normals[hit, 0]):
-                for a in range(3):
-                    normal[a] = 0.0
+                normal[a] = 0.0 if cell_face else normals[hit, a]
+            if cell_face:
                 normal[crossed] = float(crossed_side)
             cos_th = -(normal[0] * d[0] + normal[1] * d[1] + normal[2] * d[2])
             if cos_th <= 0.0:  # the crossed face's normal always faces the ray
                 cos_th = 0.0
-            share = _fresnel(min(cos_th, 1.0), n, kappa) if fresnel else absorptivity
+            share = absorptivity_at(min(cos_th, 1.0), n, kappa) if fresnel else absorptivity
             taken = share * left
             deposit[hit] += taken
             absorbed += taken

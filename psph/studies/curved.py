@@ -21,6 +21,7 @@ instead, a layer about ``0.44 dx`` inside ``R``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -146,8 +147,10 @@ def _curved_flux(comm, dx: float, shape: str) -> dict:
 
 
 # --- the sphere's temperature under the beam: a Legendre series ---------------------------
+@functools.lru_cache(maxsize=None)
 def _roots_of_derivative(n: int, upto: float) -> np.ndarray:
-    """The positive roots of ``j_n'(lambda)`` below ``upto``."""
+    """The positive roots of ``j_n'(lambda)`` below ``upto`` (kept: every evaluation of the
+    series asks for the same ones)."""
     from scipy.optimize import brentq
     from scipy.special import spherical_jn
 
@@ -285,15 +288,16 @@ def rim_shares(comm, bands=(0.0, 6e-6, 12e-6, 20e-6, 40e-6)) -> list[dict]:
     gather = comm.allgather((np.round(p[:n, :2] / dx).astype(np.int64), taken,
                              np.round(p[rows, :2] / dx).astype(np.int64), incident,
                              p[rows, :2]))
-    cells = np.concatenate([g[0] for g in gather])
-    key = cells[:, 0] * 100000 + cells[:, 1]
-    deposited = {}
-    for k, w in zip(key, np.concatenate([g[1] for g in gather])):
-        deposited[k] = deposited.get(k, 0.0) + w
-    tops = np.concatenate([g[2] for g in gather])
+    def key(cells):
+        return cells[:, 0] * 100000 + cells[:, 1]
+
+    rows_key = key(np.concatenate([g[0] for g in gather]))
+    columns, column_of = np.unique(rows_key, return_inverse=True)
+    deposited = np.bincount(column_of, weights=np.concatenate([g[1] for g in gather]))
+    tops = key(np.concatenate([g[2] for g in gather]))  # every top's column holds rows
     power = np.concatenate([g[3] for g in gather])
     xy = np.concatenate([g[4] for g in gather])
-    ratio = np.array([deposited.get(a * 100000 + b, 0.0) for a, b in tops]) / power
+    ratio = deposited[np.searchsorted(columns, tops)] / power
     beyond = np.hypot(xy[:, 0] - 50e-6, xy[:, 1] - 140e-6) - 20e-6
     out = []
     for lo, hi in zip(bands[:-1], bands[1:]):

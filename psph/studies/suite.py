@@ -109,7 +109,7 @@ def _cases():
          [(5e-6, 0.12), (2.5e-6, 4e-2), (1.25e-6, 2e-2)], None,
          lambda c, dx: curved.sphere_beam(c, dx)["error"]),
         # the complex-arithmetic Fresnel absorptivity against the real-arithmetic closed form
-        # over 0 to 89 degrees and four indices: 1.1e-15 measured (round-off; no dx)
+        # over 0 to 89 degrees and four indices: 7.8e-16 measured (round-off; no dx)
         ("fresnel", "unpolarised absorptivity, 0 to 89 degrees", [(5e-6, 1e-14)], None,
          lambda c, dx: oc.fresnel()["error"]),
         # the closed form held at the particles: 1.14e-6 and 1.17e-6 measured, the floor of

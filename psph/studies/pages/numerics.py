@@ -98,14 +98,16 @@ def face_images(results) -> dict[str, str]:
 
     rows = json.loads((results / "verify.json").read_text())
     out = {}
-    for case, key in (("flat_plate_erfc", "fi_fp"), ("gaussian_spot_semi_infinite", "fi_spot"),
-                      ("held_face_erfc", "fi_held"), ("flat_plate_cut_erfc", "fi_cut"),
-                      ("curved_flux_sphere_temperature", "fi_sphere")):
+    for case, key, ordered in (("flat_plate_erfc", "fi_fp", True),
+                               ("gaussian_spot_semi_infinite", "fi_spot", True),
+                               ("held_face_erfc", "fi_held", True),
+                               ("flat_plate_cut_erfc", "fi_cut", True),
+                               ("curved_flux_sphere_temperature", "fi_sphere", False)):
         mine = [r for r in rows if r["case"] == case]
-        orders = [observed_order([a["dx"], b["dx"]], [a["error"], b["error"]], limit=0)
-                  for a, b in zip(mine, mine[1:])]
         out[key] = ", ".join(sci(r["error"]) for r in mine)
-        if key != "fi_sphere":  # the sphere's case claims no order
+        if ordered:  # the sphere's case claims no order
+            orders = [observed_order([a["dx"], b["dx"]], [a["error"], b["error"]], limit=0)
+                      for a, b in zip(mine, mine[1:])]
             out[key + "_order"] = span_of(orders, ".2f")
     return out
 
